@@ -1,0 +1,439 @@
+"""A small FMI 2.0 co-simulation master over fmpy (FMU2Slave).
+
+The coupled system is described declaratively (:class:`SystemDescription`: components, connections,
+external inputs) — the same description the SSP export writes. The master follows FMPy's explicit
+lifecycle (instantiate, set up, initialise, step, terminate, free) and steps with the scheme every
+FMI 2.0 master may use (Jacobi): all FMUs ``doStep`` from t to t + h, then one pass over the
+connections (get every source, set every target). No ``fmi2GetReal`` follows an ``fmi2SetReal``
+without a ``doStep`` in between, except during initialisation mode, where the controller's direct
+feedthrough from y is resolved once (Gauss-Seidel order: plant outputs, then controller outputs).
+
+Results are numpy structured arrays with a ``time`` field, FMPy's result style.
+"""
+import ctypes
+import math
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Mapping, Optional, Sequence, Tuple
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference
+from fmpy.fmi2 import defaultCallbacks
+
+__all__ = [
+    "Component",
+    "Connection",
+    "SystemDescription",
+    "CoSimulationError",
+    "Master",
+]
+
+FMI2_OK, FMI2_WARNING = 0, 1
+
+
+class CoSimulationError(RuntimeError):
+    """An FMU call failed, or the coupled system is described inconsistently."""
+
+
+class UnknownVariableError(KeyError, CoSimulationError):
+    """A variable named in the description does not exist in the FMU."""
+
+    def __str__(self):
+        return str(self.args[0]) if self.args else "unknown variable"
+
+
+@dataclass(frozen=True)
+class Component:
+    """One FMU instance of the system.
+
+    Parameters
+    ----------
+    name : str
+        Instance name, e.g. ``plant``; variables are addressed as ``name.variable``.
+    fmu : pathlib.Path
+        The ``.fmu`` file.
+    start_values : mapping
+        Parameter and start values set before initialisation (SI units).
+    """
+
+    name: str
+    fmu: Path
+    start_values: Mapping[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Connection:
+    """A connection ``source -> target``, each written ``component.variable``."""
+
+    source: str
+    target: str
+
+
+@dataclass(frozen=True)
+class SystemDescription:
+    """Components, connections and external inputs of a coupled system.
+
+    ``inputs`` maps the name of an external input (a command the master computes, e.g. ``v1``) to
+    the ``component.variable`` it drives.
+    """
+
+    components: Tuple[Component, ...]
+    connections: Tuple[Connection, ...]
+    inputs: Mapping[str, str] = field(default_factory=dict)
+
+    def component(self, name):
+        for component in self.components:
+            if component.name == name:
+                return component
+        raise UnknownVariableError(f"no component named {name!r}; have {[c.name for c in self.components]}")
+
+
+def _split(address):
+    component, _, variable = address.partition(".")
+    if not variable:
+        raise CoSimulationError(f"variables are addressed as component.variable; got {address!r}")
+    return component, variable
+
+
+class _Unit:
+    """One loaded FMU instance with fast raw access to its Real variables."""
+
+    def __init__(self, component, unzip_directory, logger):
+        self.name = component.name
+        self.description = read_model_description(unzip_directory)
+        self.variables = {v.name: v for v in self.description.modelVariables}
+        self.slave = FMU2Slave(
+            guid=self.description.guid,
+            unzipDirectory=unzip_directory,
+            modelIdentifier=self.description.coSimulation.modelIdentifier,
+            instanceName=component.name,
+        )
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = logger
+        self.callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        self.callbacks.freeMemory = defaultCallbacks.freeMemory
+        functions = self.slave._functions
+        self._do_step = functions["fmi2DoStep"]
+        self._get_real = functions["fmi2GetReal"]
+        self._set_real = functions["fmi2SetReal"]
+
+    def variable(self, name):
+        try:
+            return self.variables[name]
+        except KeyError as error:
+            raise UnknownVariableError(
+                f"{self.name} has no variable {name!r}; known: {sorted(self.variables)}"
+            ) from error
+
+    def check(self, status, what):
+        if status > FMI2_WARNING:
+            raise CoSimulationError(f"{self.name}: {what} returned fmi2 status {status}")
+
+    def do_step(self, time, step):
+        status = self._do_step(self.slave.component, time, step, 1)
+        if status > FMI2_WARNING:
+            raise CoSimulationError(
+                f"{self.name}: fmi2DoStep(t = {time:.6g} s, h = {step:.3g} s) returned status {status}"
+            )
+
+    def real_accessor(self, names):
+        """Prebuilt ctypes arrays for a fixed list of Real variables: (references, values)."""
+        references = [self.variable(name).valueReference for name in names]
+        for name in names:
+            if self.variable(name).type != "Real":
+                raise CoSimulationError(f"{self.name}.{name} is not a Real variable")
+        return (fmi2ValueReference * len(names))(*references), (fmi2Real * len(names))()
+
+    def get_reals(self, references, values):
+        status = self._get_real(self.slave.component, references, len(references), values)
+        if status > FMI2_WARNING:
+            raise CoSimulationError(f"{self.name}: fmi2GetReal returned status {status}")
+        return values
+
+    def set_reals(self, references, values):
+        status = self._set_real(self.slave.component, references, len(references), values)
+        if status > FMI2_WARNING:
+            raise CoSimulationError(f"{self.name}: fmi2SetReal returned status {status}")
+
+    def set_start_value(self, name, value):
+        variable = self.variable(name)
+        reference = [variable.valueReference]
+        if variable.type == "Real":
+            if not math.isfinite(float(value)):
+                raise CoSimulationError(f"{self.name}.{name} must be finite; got {value!r}")
+            self.slave.setReal(reference, [float(value)])
+        elif variable.type == "Integer":
+            self.slave.setInteger(reference, [int(value)])
+        elif variable.type == "Boolean":
+            self.slave.setBoolean(reference, [bool(value)])
+        else:
+            self.slave.setString(reference, [str(value)])
+
+
+class Master:
+    """Load, connect, initialise and step the FMUs of a :class:`SystemDescription`.
+
+    Parameters
+    ----------
+    system : SystemDescription
+    logging : bool
+        Instantiate the FMUs with logging on; messages are kept in :attr:`messages`.
+
+    Examples
+    --------
+    >>> master = Master(system)                                  # doctest: +SKIP
+    >>> result = master.simulate(15.0, 5e-4, 1e-2, commands, ["plant.theta1"])   # doctest: +SKIP
+    """
+
+    def __init__(self, system, logging=True):
+        self.system = system
+        self.messages = []
+        self._logging = logging
+        self._logger = fmi2CallbackLoggerTYPE(self._log)
+        self._directory = Path(tempfile.mkdtemp(prefix="armcosim-"))
+        self.units = {}
+        for component in system.components:
+            target = self._directory / component.name
+            unzip = extract(str(component.fmu), unzipdir=str(target))
+            self.units[component.name] = _Unit(component, unzip, self._logger)
+        self._instantiated = False
+        self._check_description()
+
+    def _log(self, environment, instance, status, category, message):
+        text = message.decode("utf-8", "replace") if message else ""
+        name = instance.decode("utf-8", "replace") if instance else "?"
+        self.messages.append((name, int(status), text))
+
+    def _check_description(self):
+        problems = []
+        for connection in self.system.connections:
+            for address in (connection.source, connection.target):
+                component, variable = _split(address)
+                if component not in self.units:
+                    problems.append(f"connection {address!r}: no component {component!r}")
+                elif variable not in self.units[component].variables:
+                    problems.append(f"connection {address!r}: {component} has no variable {variable!r}")
+        for name, address in self.system.inputs.items():
+            component, variable = _split(address)
+            if component not in self.units or variable not in self.units[component].variables:
+                problems.append(f"input {name!r} drives {address!r}, which does not exist")
+        for component in self.system.components:
+            for variable in component.start_values:
+                if variable not in self.units[component.name].variables:
+                    problems.append(f"start value for {component.name}.{variable}: no such variable")
+        if problems:
+            raise UnknownVariableError("; ".join(problems))
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    def instantiate(self):
+        for unit in self.units.values():
+            unit.slave.instantiate(callbacks=unit.callbacks, loggingOn=self._logging)
+        self._instantiated = True
+
+    def initialize(self, start_time, stop_time, input_values):
+        """Set up, set start values, resolve the initial exchange, leave initialisation mode."""
+        for unit in self.units.values():
+            unit.slave.setupExperiment(startTime=start_time, stopTime=stop_time)
+        for component in self.system.components:
+            unit = self.units[component.name]
+            for name, value in component.start_values.items():
+                unit.set_start_value(name, value)
+        for unit in self.units.values():
+            unit.slave.enterInitializationMode()
+        self._set_external(input_values)
+        # Gauss-Seidel once, in initialisation mode (FMI 2.0 allows get of initial unknowns here):
+        # sources in the order of the description's components.
+        for component in self.system.components:
+            self._exchange_from(component.name)
+        for unit in self.units.values():
+            unit.slave.exitInitializationMode()
+
+    def terminate(self):
+        for unit in self.units.values():
+            unit.slave.terminate()
+
+    def free(self):
+        for unit in self.units.values():
+            unit.slave.freeInstance()
+        self.units = {}
+        shutil.rmtree(self._directory, ignore_errors=True)
+
+    # -- exchange ----------------------------------------------------------------------------
+
+    def _prepare_exchange(self):
+        """Group the connections by source component for one get per FMU per step."""
+        groups = {}
+        for connection in self.system.connections:
+            source_component, source_variable = _split(connection.source)
+            target_component, target_variable = _split(connection.target)
+            groups.setdefault(source_component, []).append(
+                (source_variable, target_component, target_variable)
+            )
+        self._exchange = {}
+        for source_component, entries in groups.items():
+            source = self.units[source_component]
+            names = [entry[0] for entry in entries]
+            references, values = source.real_accessor(names)
+            targets = {}
+            for index, (_, target_component, target_variable) in enumerate(entries):
+                targets.setdefault(target_component, []).append((index, target_variable))
+            target_accessors = []
+            for target_component, items in targets.items():
+                target = self.units[target_component]
+                target_references, target_values = target.real_accessor([v for _, v in items])
+                target_accessors.append((target, [i for i, _ in items], target_references, target_values))
+            self._exchange[source_component] = (source, references, values, target_accessors)
+        self._external = {}
+        for name, address in self.system.inputs.items():
+            component, variable = _split(address)
+            unit = self.units[component]
+            references, values = unit.real_accessor([variable])
+            self._external[name] = (unit, references, values)
+
+    def _exchange_from(self, source_component):
+        if source_component not in self._exchange:
+            return
+        source, references, values, targets = self._exchange[source_component]
+        source.get_reals(references, values)
+        for target, indices, target_references, target_values in targets:
+            for k, index in enumerate(indices):
+                target_values[k] = values[index]
+            target.set_reals(target_references, target_values)
+
+    def _set_external(self, input_values):
+        for name, value in input_values.items():
+            unit, references, values = self._external[name]
+            if not math.isfinite(value):
+                raise CoSimulationError(f"external input {name} is not finite at this step: {value!r}")
+            values[0] = value
+            unit.set_reals(references, values)
+
+    # -- the run ------------------------------------------------------------------------------
+
+    def simulate(
+        self,
+        stop_time,
+        step_size,
+        output_interval,
+        commands,
+        record,
+        start_time=0.0,
+        writer=None,
+        progress=None,
+    ):
+        """Run the coupled system and return the recorded variables.
+
+        Parameters
+        ----------
+        stop_time : float
+            End of the run [s], > start_time.
+        step_size : float
+            Communication step h [s], > 0; the run takes round((stop - start)/h) steps.
+        output_interval : float
+            Recording interval [s], a whole multiple of ``step_size``.
+        commands : callable
+            ``commands(t) -> {input_name: value}`` for the external inputs (SI units).
+        record : sequence of str
+            ``component.variable`` names of Real variables to record.
+        writer : callable, optional
+            Called with each recorded row (a tuple, time first) as it is produced, e.g. a CSV writer.
+        progress : callable, optional
+            Called with the simulated time from time to time.
+
+        Returns
+        -------
+        numpy.ndarray
+            Structured array with ``time`` and one field per recorded variable (its address with
+            the dot replaced by ``_`` is not used: the field is the variable name when unique, else
+            ``component_variable``).
+
+        Raises
+        ------
+        ValueError
+            For a non-positive or non-finite step, stop time or interval.
+        CoSimulationError
+            When an FMU call fails.
+        """
+        problems = []
+        if not (math.isfinite(step_size) and step_size > 0):
+            problems.append(f"step_size must be a positive number of seconds; got {step_size!r}")
+        if not (math.isfinite(stop_time) and stop_time > start_time):
+            problems.append(f"stop_time must be finite and after start_time = {start_time}; got {stop_time!r}")
+        if not (math.isfinite(output_interval) and output_interval > 0):
+            problems.append(f"output_interval must be a positive number of seconds; got {output_interval!r}")
+        if problems:
+            raise ValueError("; ".join(problems))
+        steps = int(round((stop_time - start_time) / step_size))
+        every = max(1, int(round(output_interval / step_size)))
+        if abs(every * step_size - output_interval) > 1e-9 * output_interval and every * step_size > output_interval * (1 + 1e-9):
+            raise ValueError(
+                f"output_interval ({output_interval} s) must be a whole multiple of step_size ({step_size} s)"
+            )
+        if not self._instantiated:
+            self.instantiate()
+        self._prepare_exchange()
+        self.initialize(start_time, stop_time, commands(start_time))
+        recorders = self._recorders(record)
+        names = _field_names(record)
+        rows = []
+        row = self._record(start_time, recorders)
+        rows.append(row)
+        if writer is not None:
+            writer(row)
+        units = list(self.units.values())
+        sources = list(self._exchange)
+        time = start_time
+        for k in range(1, steps + 1):
+            for unit in units:
+                unit.do_step(time, step_size)
+            time = start_time + k * step_size
+            for source in sources:
+                self._exchange_from(source)
+            self._set_external(commands(time))
+            if k % every == 0 or k == steps:
+                row = self._record(time, recorders)
+                rows.append(row)
+                if writer is not None:
+                    writer(row)
+                if progress is not None and k % (every * 50) == 0:
+                    progress(time)
+        self.terminate()
+        dtype = [("time", np.float64)] + [(name, np.float64) for name in names]
+        return np.array(rows, dtype=dtype)
+
+    def _recorders(self, record):
+        by_component = {}
+        for index, address in enumerate(record):
+            component, variable = _split(address)
+            if component not in self.units:
+                raise UnknownVariableError(f"cannot record {address!r}: no component {component!r}")
+            by_component.setdefault(component, []).append((index, variable))
+        recorders = []
+        for component, items in by_component.items():
+            unit = self.units[component]
+            references, values = unit.real_accessor([v for _, v in items])
+            recorders.append((unit, [i for i, _ in items], references, values))
+        self._record_size = len(record)
+        return recorders
+
+    def _record(self, time, recorders):
+        row = [0.0] * self._record_size
+        for unit, indices, references, values in recorders:
+            unit.get_reals(references, values)
+            for k, index in enumerate(indices):
+                row[index] = values[k]
+        if not all(math.isfinite(value) for value in row):
+            raise CoSimulationError(f"a recorded variable is not finite at t = {time:.6g} s: the loop diverged")
+        return (time, *row)
+
+
+def _field_names(record):
+    variables = [address.partition(".")[2] for address in record]
+    names = []
+    for address, variable in zip(record, variables):
+        names.append(variable if variables.count(variable) == 1 else address.replace(".", "_"))
+    return names
