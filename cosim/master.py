@@ -324,6 +324,9 @@ class Master:
         start_time=0.0,
         writer=None,
         progress=None,
+        initial_step=None,
+        growth=2.0,
+        breakpoints=(),
     ):
         """Run the coupled system and return the recorded variables.
 
@@ -343,6 +346,11 @@ class Master:
             Called with each recorded row (a tuple, time first) as it is produced, e.g. a CSV writer.
         progress : callable, optional
             Called with the simulated time from time to time.
+        initial_step, growth, breakpoints : optional
+            Refine the start of every transient: after ``start_time`` and after each breakpoint (a
+            time where the commands jump, on the grid of ``step_size``) the communication steps
+            grow geometrically from ``initial_step`` by ``growth`` until they reach ``step_size``,
+            then one filler step re-aligns them with the grid. ``initial_step=None``: fixed steps.
 
         Returns
         -------
@@ -367,12 +375,16 @@ class Master:
             problems.append(f"output_interval must be a positive number of seconds; got {output_interval!r}")
         if problems:
             raise ValueError("; ".join(problems))
-        steps = int(round((stop_time - start_time) / step_size))
-        every = max(1, int(round(output_interval / step_size)))
-        if abs(every * step_size - output_interval) > 1e-9 * output_interval and every * step_size > output_interval * (1 + 1e-9):
+        every = int(round(output_interval / step_size))
+        if every < 1 or abs(every * step_size - output_interval) > 1e-9 * output_interval:
             raise ValueError(
                 f"output_interval ({output_interval} s) must be a whole multiple of step_size ({step_size} s)"
             )
+        if initial_step is not None and not (0 < initial_step <= step_size and growth > 1):
+            raise ValueError(
+                f"initial_step must be in (0, step_size] and growth > 1; got {initial_step!r}, {growth!r}"
+            )
+        schedule = communication_steps(start_time, stop_time, step_size, initial_step, growth, breakpoints)
         if not self._instantiated:
             self.instantiate()
         self._prepare_exchange()
@@ -386,21 +398,22 @@ class Master:
             writer(row)
         units = list(self.units.values())
         sources = list(self._exchange)
-        time = start_time
-        for k in range(1, steps + 1):
+        next_output = start_time + output_interval
+        tolerance = 1e-9 * step_size
+        for time, step, end in schedule:
             for unit in units:
-                unit.do_step(time, step_size)
-            time = start_time + k * step_size
+                unit.do_step(time, step)
             for source in sources:
                 self._exchange_from(source)
-            self._set_external(commands(time))
-            if k % every == 0 or k == steps:
-                row = self._record(time, recorders)
+            self._set_external(commands(end))
+            if end >= next_output - tolerance or end >= stop_time - tolerance:
+                row = self._record(end, recorders)
                 rows.append(row)
+                next_output += output_interval
                 if writer is not None:
                     writer(row)
-                if progress is not None and k % (every * 50) == 0:
-                    progress(time)
+                if progress is not None and len(rows) % 50 == 0:
+                    progress(end)
         self.terminate()
         dtype = [("time", np.float64)] + [(name, np.float64) for name in names]
         return np.array(rows, dtype=dtype)
@@ -429,6 +442,50 @@ class Master:
         if not all(math.isfinite(value) for value in row):
             raise CoSimulationError(f"a recorded variable is not finite at t = {time:.6g} s: the loop diverged")
         return (time, *row)
+
+
+def communication_steps(start, stop, step, initial_step=None, growth=2.0, breakpoints=()):
+    """The communication points as a list of (t, h, t + h).
+
+    Fixed steps ``step`` on the grid ``start + k step``; with ``initial_step``, the steps after
+    ``start`` and after each breakpoint grow geometrically from ``initial_step`` up to ``step`` and a
+    filler step returns to the grid (so that recorded times stay on it).
+
+    Examples
+    --------
+    >>> [round(h, 6) for _, h, _ in communication_steps(0.0, 0.004, 0.001, 0.00025)]
+    [0.00025, 0.0005, 0.00025, 0.001, 0.001, 0.001]
+    >>> [round(h, 6) for _, h, _ in communication_steps(0.0, 0.004, 0.001, 0.0001)]
+    [0.0001, 0.0002, 0.0004, 0.0008, 0.0005, 0.001, 0.001]
+    """
+    total = int(round((stop - start) / step))
+    starts = {0}
+    for point in breakpoints:
+        k = (point - start) / step
+        if abs(k - round(k)) > 1e-6:
+            raise ValueError(f"breakpoint {point} s is not on the communication grid of {step} s")
+        if 0 <= round(k) < total:
+            starts.add(int(round(k)))
+    steps = []
+    k = 0
+    while k < total:
+        grid_time = start + k * step
+        if initial_step is not None and k in starts:
+            # refine: initial_step, initial_step * growth, ... up to one grid step, then a filler
+            # step (at most one grid step) back onto the grid
+            time, h = grid_time, initial_step
+            while h < step and time + h < start + total * step:
+                steps.append((time, h, time + h))
+                time += h
+                h *= growth
+            k = min(total, int(math.ceil((time - start) / step - 1e-9)))
+            if k == int(round((time - start) / step)) and abs(start + k * step - time) < 1e-12:
+                continue  # landed on the grid
+            steps.append((time, start + k * step - time, start + k * step))
+            continue
+        steps.append((grid_time, step, grid_time + step))
+        k += 1
+    return steps
 
 
 def _field_names(record):

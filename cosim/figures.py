@@ -1,0 +1,124 @@
+"""Figures in the layout of Chapter V: (a) linear model response, (b) nonlinear model response,
+(c) the error between them, (d) the joint torques with the 4.3 N.m limit. Degrees on the axes."""
+import math
+
+import numpy as np
+
+__all__ = ["four_panel_figure", "trajectory_figure", "coupling_error_figure"]
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only, no display
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def four_panel_figure(linear, nonlinear, path, title, tau_max=4.3, command=None, labels=("linear", "nonlinear")):
+    """Write a Figure V.1-style PNG.
+
+    Parameters
+    ----------
+    linear, nonlinear : numpy structured arrays
+        With fields time [s], theta1, theta2 [rad], tau1, tau2 [N.m], sampled at the same times.
+    path : path-like
+        The PNG to write.
+    title : str
+    tau_max : float
+        The torque limit drawn in panel (d) [N.m].
+    command : numpy.ndarray, optional
+        (times, v1, v2) in s and rad, drawn dashed in (a) and (b).
+    """
+    plt = _pyplot()
+    figure, axes = plt.subplots(2, 2, figsize=(11, 7.5), constrained_layout=True)
+    for axis, result, name in ((axes[0, 0], linear, "(a) " + labels[0]), (axes[0, 1], nonlinear, "(b) " + labels[1])):
+        axis.plot(result["time"], np.degrees(result["theta1"]), label="theta1")
+        axis.plot(result["time"], np.degrees(result["theta2"]), label="theta2")
+        if command is not None:
+            axis.plot(command[0], np.degrees(command[1]), "k--", linewidth=0.8, label="v1")
+            axis.plot(command[0], np.degrees(command[2]), "k:", linewidth=0.8, label="v2")
+        axis.set_title(f"{name} response")
+        axis.set_ylabel("joint angle [deg]")
+        axis.legend(loc="best", fontsize=8)
+    error = axes[1, 0]
+    count = min(len(linear), len(nonlinear))
+    for joint in ("theta1", "theta2"):
+        difference = np.degrees(nonlinear[joint][:count] - linear[joint][:count])
+        error.plot(linear["time"][:count], difference, label=f"{joint}: {labels[1]} - {labels[0]}")
+    error.set_title("(c) error between the responses")
+    error.set_ylabel("error [deg]")
+    error.legend(loc="best", fontsize=8)
+    torque = axes[1, 1]
+    torque.plot(nonlinear["time"], nonlinear["tau1"], label="tau1")
+    torque.plot(nonlinear["time"], nonlinear["tau2"], label="tau2")
+    for sign in (1, -1):
+        torque.axhline(sign * tau_max, color="r", linestyle="--", linewidth=0.8)
+    torque.set_title(f"(d) {labels[1]} joint torques (limit {tau_max:g} N.m)")
+    torque.set_ylabel("torque [N.m]")
+    torque.legend(loc="best", fontsize=8)
+    for axis in axes.ravel():
+        axis.set_xlabel("time [s]")
+        axis.grid(True, alpha=0.3)
+    figure.suptitle(title)
+    figure.savefig(path, dpi=90)
+    plt.close(figure)
+    return path
+
+
+def trajectory_figure(nonlinear, linear, command_xy, path, title, tau_max=4.3):
+    """Figures V.16-V.17: (a) commands, (b) end-effector path and error, (c), (d) torques."""
+    plt = _pyplot()
+    figure, axes = plt.subplots(2, 2, figsize=(11, 7.5), constrained_layout=True)
+    axis = axes[0, 0]
+    axis.plot(nonlinear["time"], np.degrees(nonlinear["v1"]) if "v1" in nonlinear.dtype.names else np.degrees(nonlinear["theta1"]), label="v1 / theta1")
+    axis.plot(nonlinear["time"], np.degrees(nonlinear["v2"]) if "v2" in nonlinear.dtype.names else np.degrees(nonlinear["theta2"]), label="v2 / theta2")
+    axis.set_title("(a) command applied to each joint")
+    axis.set_ylabel("angle [deg]")
+    axis.set_xlabel("time [s]")
+    axis.legend(fontsize=8)
+    path_axis = axes[0, 1]
+    path_axis.plot(command_xy[0] * 100, command_xy[1] * 100, "k--", linewidth=0.8, label="desired line")
+    path_axis.plot(nonlinear["x_tip"] * 100, nonlinear["y_tip"] * 100, label="nonlinear")
+    if linear is not None:
+        path_axis.plot(linear["x_tip"] * 100, linear["y_tip"] * 100, label="linear", alpha=0.7)
+    path_axis.set_title("(b) end-effector trajectory")
+    path_axis.set_xlabel("x [cm]")
+    path_axis.set_ylabel("y [cm]")
+    path_axis.legend(fontsize=8)
+    for axis, joint in ((axes[1, 0], "tau1"), (axes[1, 1], "tau2")):
+        axis.plot(nonlinear["time"], nonlinear[joint])
+        for sign in (1, -1):
+            axis.axhline(sign * tau_max, color="r", linestyle="--", linewidth=0.8)
+        axis.set_title(f"({'c' if joint == 'tau1' else 'd'}) torque applied to link {joint[-1]}")
+        axis.set_ylabel("torque [N.m]")
+        axis.set_xlabel("time [s]")
+    for axis in axes.ravel():
+        axis.grid(True, alpha=0.3)
+    figure.suptitle(title)
+    figure.savefig(path, dpi=90)
+    plt.close(figure)
+    return path
+
+
+def coupling_error_figure(rows, path, title):
+    """Max deviation from the monolithic loop [deg] against the communication step, per scheme.
+
+    ``rows`` is a list of (scheme name, step [s], error [deg] or NaN for divergence).
+    """
+    plt = _pyplot()
+    figure, axis = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    for scheme in dict.fromkeys(row[0] for row in rows):
+        points = [(h, e) for name, h, e in rows if name == scheme]
+        steps = [h * 1e3 for h, e in points if math.isfinite(e)]
+        errors = [e for h, e in points if math.isfinite(e)]
+        axis.loglog(steps, errors, "o-", label=scheme)
+    axis.set_xlabel("communication step [ms]")
+    axis.set_ylabel("max deviation from the monolithic loop [deg]")
+    axis.set_title(title)
+    axis.grid(True, which="both", alpha=0.3)
+    axis.legend(fontsize=8)
+    figure.savefig(path, dpi=90)
+    plt.close(figure)
+    return path

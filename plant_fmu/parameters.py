@@ -1,0 +1,194 @@
+"""Physical constants of the planar arm, its stepper motors and drives (Table II.1).
+
+All values are SI. The thesis prints the friction coefficient's unit as N.m.s^2/rad^2 (Table II.1);
+it enters Eq. A.2.12 as ``k_f * theta'``, so its unit is N.m.s/rad.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from dataclasses import dataclass
+
+from plant_fmu.errors import InvalidParameterError
+
+# name -> (unit, may it be zero?)
+_UNITS = {
+    "m1": ("kg", False),
+    "m2": ("kg", False),
+    "I1": ("kg.m^2", False),
+    "I2": ("kg.m^2", False),
+    "lc1": ("m", False),
+    "lc2": ("m", False),
+    "l1": ("m", False),
+    "l2": ("m", False),
+    "kf": ("N.m.s/rad", True),
+    "kv": ("rad/(V.s)", False),
+    "ktau": ("N.m/rad", False),
+    "tau_max": ("N.m", False),
+}
+
+
+@dataclass(frozen=True)
+class ArmParameters:
+    """Constants of the two-link arm with its stepper drives (Table II.1, Figs. II.1-II.3).
+
+    Parameters
+    ----------
+    m1, m2 : float
+        Link masses [kg].
+    I1, I2 : float
+        Moments of inertia of each link about its own centre of mass [kg.m^2].
+    lc1, lc2 : float
+        Distance from a link's joint to its centre of mass [m] (the barred L of Fig. II.3).
+    l1, l2 : float
+        Link lengths, joint to joint / joint to tip [m].
+    kf : float
+        Viscous friction coefficient of each joint [N.m.s/rad] (Eq. A.2.13). Zero is allowed
+        (a friction-free arm, useful for energy checks); negative is not.
+    kv : float
+        Drive constant: drive angle rate per input volt [rad/(V.s)] (Fig. II.1, x5' = kv u1).
+    ktau : float
+        Stepper stiffness seen at the joint [N.m/rad]: tau_i = ktau (x_{i+4} - theta_i).
+    tau_max : float
+        Joint torque at the end of the stepper's linear range, 45 electrical degrees [N.m]
+        (Section V: 0.63 N.m at the motor times the gear ratio 6.9 gives 4.3 N.m).
+
+    Raises
+    ------
+    InvalidParameterError
+        If any constant is not a finite real number, or is non-positive (``kf``: negative). Every
+        offending constant is listed, by name, with the value that came.
+
+    Examples
+    --------
+    >>> p = ArmParameters()
+    >>> round(p.k1, 7)
+    0.3234336
+    >>> ArmParameters(m1=-1.0)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    plant_fmu.errors.InvalidParameterError: m1 must be a finite number > 0 [kg], got -1.0
+    """
+
+    m1: float = 3.343
+    m2: float = 4.813
+    I1: float = 0.073
+    I2: float = 0.156
+    lc1: float = 0.084
+    lc2: float = 0.16
+    l1: float = 0.42
+    l2: float = 0.42
+    kf: float = 0.2
+    kv: float = 34.2
+    ktau: float = 949.2
+    tau_max: float = 4.3
+
+    def __post_init__(self):
+        # Coerce ints and numpy scalars to float; leave anything else for validate() to report.
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, numbers.Real) and not isinstance(value, bool):
+                object.__setattr__(self, f.name, float(value))
+        self.validate()
+
+    def validate(self):
+        """Check every constant and raise once, listing all problems.
+
+        Returns
+        -------
+        None
+
+        Raises
+        ------
+        InvalidParameterError
+            Naming each constant that is not a finite real number or not positive (``kf``: not
+            non-negative), with its unit and the value that came.
+
+        Examples
+        --------
+        >>> ArmParameters().validate()
+        """
+        problems = []
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            unit, zero_ok = _UNITS[f.name]
+            bound = ">= 0" if zero_ok else "> 0"
+            if not isinstance(value, float) or not math.isfinite(value) or (
+                value < 0.0 if zero_ok else value <= 0.0
+            ):
+                problems.append(f"{f.name} must be a finite number {bound} [{unit}], got {value!r}")
+        if problems:
+            raise InvalidParameterError(problems)
+
+    def replace(self, **changes):
+        """Return a copy with some constants changed (validated again).
+
+        Parameters
+        ----------
+        **changes : float
+            New values, by field name.
+
+        Returns
+        -------
+        ArmParameters
+            The modified copy.
+
+        Raises
+        ------
+        InvalidParameterError
+            If a name is not a field (all unknown names listed), or a new value is invalid.
+
+        Examples
+        --------
+        >>> ArmParameters().replace(kf=0.0).kf
+        0.0
+        """
+        unknown = sorted(set(changes) - set(_UNITS))
+        if unknown:
+            raise InvalidParameterError(
+                [f"unknown parameter {name!r} (allowed: {', '.join(_UNITS)})" for name in unknown]
+            )
+        return dataclasses.replace(self, **changes)
+
+    def as_tuple(self):
+        """All constants as a plain tuple, in field order (cheap, for inner loops).
+
+        Returns
+        -------
+        tuple of float
+            ``(m1, m2, I1, I2, lc1, lc2, l1, l2, kf, kv, ktau, tau_max)``.
+
+        Examples
+        --------
+        >>> ArmParameters().as_tuple()[-1]
+        4.3
+        """
+        return dataclasses.astuple(self)
+
+    # Eq. II.2.2 (= A.2.9)
+    @property
+    def k1(self):
+        """k1 = m2 l1 lc2 [kg.m^2] (Eq. II.2.2)."""
+        return self.m2 * self.l1 * self.lc2
+
+    @property
+    def k2(self):
+        """k2 = I1 + I2 + m1 lc1^2 + m2 (l1^2 + lc2^2) [kg.m^2] (Eq. II.2.2)."""
+        return (
+            self.I1
+            + self.I2
+            + self.m1 * self.lc1**2
+            + self.m2 * (self.l1**2 + self.lc2**2)
+        )
+
+    @property
+    def k3(self):
+        """k3 = I2 + m2 lc2^2 [kg.m^2] (Eq. II.2.2)."""
+        return self.I2 + self.m2 * self.lc2**2
+
+
+#: The laboratory arm of Table II.1 (kv = 34.2 rad/(V.s): Tables V.1, V.6, V.7 were made with it;
+#: Tables V.2-V.5 evidently with kv = 0.684, see NOTES.md).
+TABLE_II_1 = ArmParameters()
