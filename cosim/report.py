@@ -1,0 +1,268 @@
+"""The written results of ``armcosim reproduce``: report.md, table_V8.csv and the figures."""
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from controller_fmu import manipulator_design
+
+from .figures import coupling_error_figure, four_panel_figure, trajectory_figure
+from .metrics import SETTLING_BAND, max_electrical_angle, max_error, table_v8_row
+
+__all__ = ["thesis_data_directory", "write_report", "table_comparison"]
+
+G_NAMES = ("g11", "g12", "g21", "g22")
+
+
+def thesis_data_directory():
+    """tests/data of the repository (the thesis' tables as printed)."""
+    here = Path(__file__).resolve().parents[1] / "tests" / "data"
+    for candidate in (here, Path.cwd() / "tests" / "data"):
+        if (candidate / "thesis_tables.json").exists():
+            return candidate
+    raise FileNotFoundError(
+        "tests/data/thesis_tables.json not found: run armcosim reproduce from the repository checkout"
+    )
+
+
+def _readings(table):
+    """Printed values with the documented OCR readings applied (tests/data/README.md)."""
+    sigma = list(table["sigma"])
+    poles = [complex(re, im) for re, im in table["poles"]]
+    g = dict(table["g"])
+    for note in table.get("ocr_notes", []):
+        symbol, reading = note["symbol"], note["reading"]
+        if symbol.startswith("sigma") and reading is not None:
+            sigma[int(symbol[5:])] = reading
+        elif symbol.startswith("p_d"):
+            poles[int(symbol[3:]) - 1] = complex(*reading)
+        elif symbol in g and reading is not None:
+            g[symbol] = reading
+    return g, sigma, poles
+
+
+def table_comparison(name, table):
+    """Rows (symbol, printed, ours, relative difference) for one of Tables V.1-V.7."""
+    g, sigma, poles = _readings(table)
+    design = manipulator_design(math.radians(table["theta2_deg"]), poles=poles, kv=table["kv"])
+    rows = []
+    for k, symbol in enumerate(G_NAMES):
+        rows.append((symbol, g[symbol], float(design.G.ravel()[k])))
+    for k, value in enumerate(sigma):
+        rows.append((f"sigma{k}", value, float(design.sigma[k])))
+    return [(s, p, o, (o - p) / p if p not in (None, 0) else math.nan) for s, p, o in rows]
+
+
+def _fmt(value, digits=3):
+    if value is None:
+        return "-"
+    if isinstance(value, str):
+        return value
+    if not math.isfinite(value):
+        return "inf" if value > 0 else "-"
+    return f"{value:.{digits}f}"
+
+
+def _tables_section(lines):
+    data = json.loads((thesis_data_directory() / "thesis_tables.json").read_text())
+    lines += [
+        "## Tables V.1-V.7: compensator parameters",
+        "",
+        "Computed by `controller_fmu.manipulator_design` (decoupled design of Ch. IV / App. D-E, sigmas by",
+        "polynomial arithmetic). Tables V.1, V.6, V.7 with kv = 34.2 rad/(V.s) (Table II.1); Tables V.2-V.5",
+        "were evidently computed with kv = 0.684 (= 34.2/50) and are reproduced with it. Printed values with",
+        "the OCR readings of tests/data/README.md (lost minus signs, V.6 sigma5 = -19271.199, V.7's poles",
+        "-90/-80 printed as -900/-800).",
+        "",
+        "| table | theta10, theta20 [deg] | kv | max rel. diff. of g | median / max rel. diff. of sigma (|sigma| >= 1) | worst sigma |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    details = []
+    for name in sorted(data):
+        table = data[name]
+        rows = table_comparison(name, table)
+        g_rows = [r for r in rows if r[0] in G_NAMES]
+        s_rows = [r for r in rows if r[0].startswith("sigma") and r[1] is not None and abs(r[1]) >= 1]
+        g_max = max(abs(r[3]) for r in g_rows)
+        s_rel = [abs(r[3]) for r in s_rows]
+        worst = max(s_rows, key=lambda r: abs(r[3]))
+        lines.append(
+            f"| {name} | {table['theta1_deg']:g}, {table['theta2_deg']:g} | {table['kv']:g} | {100 * g_max:.2f} % | "
+            f"{100 * float(np.median(s_rel)):.2f} % / {100 * max(s_rel):.2f} % | {worst[0]}: {worst[1]:g} vs {worst[2]:.3f} |"
+        )
+        details.append((name, rows))
+    lines += [
+        "",
+        "Every g and every sigma agrees within 0.5 % except Table V.3's sigma5 (-1111.696 printed, -1123.5 ours) and",
+        "sigma15 (1601.29, 1618.6): both are sums whose terms cancel twentyfold (sigma5 = q3 sigma18 + q2 sigma7 - q1",
+        "sigma20 - q0 sigma21 = -12322 + 786 + 9785 + 640), so the 0.1 % by which the printed sigma20 differs from ours",
+        "becomes 1 %. The printed sigma5 is consistent with the printed sigma18..sigma21, i.e. the difference lies",
+        "in the thesis' own arithmetic, not in the transcription.",
+        "",
+    ]
+    for name, rows in details:
+        lines += [f"<details><summary>Table {name} in full</summary>", "", "| symbol | printed | ours | rel. diff. |", "| --- | --- | --- | --- |"]
+        for symbol, printed, ours, rel in rows:
+            lines.append(f"| {symbol} | {_fmt(printed, 4)} | {ours:.4f} | {_fmt(100 * rel, 2)} % |")
+        lines += ["", "</details>", ""]
+
+
+def _thesis_v8():
+    rows = {}
+    with open(thesis_data_directory() / "table_V8.csv") as handle:
+        for row in csv.DictReader(handle):
+            rows[(int(float(row["theta10"])), int(float(row["theta20"])), int(float(row["dv"])))] = row
+    return rows
+
+
+def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
+    """Write figures, table_V8.csv and report.md from the case results."""
+    from .reproduce import TABLE_V8_CASES, TABLE_V8_FIGURES
+
+    out_dir = Path(out_dir)
+    figures = out_dir / "figures"
+    figures.mkdir(exist_ok=True)
+    lines = [
+        "# Chapter V reproduced",
+        "",
+        "Doustmohammadi (1991), *Evaluation of a Pole Placement Controller for a Planar Manipulator*, reproduced",
+        "with the FMUs PlanarArm / PlanarArmLinear + PolePlacementController (pythonfmu) coupled by our fmpy",
+        "master (`cosim.master`, FMI 2.0 Jacobi steps, quadratic input extrapolation in both FMUs, start of each",
+        "transient refined), and compared with a monolithic closed loop (plant and compensator as one ODE,",
+        "LSODA, rtol 1e-10: `cosim.reference`).",
+        "",
+        f"Wall time of this reproduction: {elapsed:.1f} s on {workers} processes.",
+        "",
+        "**Settling time** (the thesis does not define it): the time after which both joints stay within "
+        f"{SETTLING_BAND.describe() if hasattr(SETTLING_BAND, 'describe') else SETTLING_BAND} of their commanded change "
+        "(see `cosim.metrics`). **Peak overshoot**: how far a joint passes its target, the larger of the two joints. "
+        "**Max. error**: nonlinear minus linear response, the signed value of largest magnitude over both joints. "
+        "**Slip**: |tau| > 4.3 N.m on either joint.",
+        "",
+    ]
+    _tables_section(lines)
+
+    thesis = _thesis_v8()
+    table_rows = []
+    lines += [
+        "## Table V.8",
+        "",
+        "Ours from the co-simulated runs; `ref` = the monolithic loop. PO in deg, ST in s, errors in deg.",
+        "",
+        "| theta10 | theta20 | dv | lin PO | lin ST (thesis) | nl PO (thesis) | nl ST (thesis) | max err (thesis) | max err ref | err vs ref | slip (thesis) | figure |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    slip_matches = 0
+    err_within = 0
+    counted = 0
+    for (theta1, theta2, dv), figure in zip(TABLE_V8_CASES, TABLE_V8_FIGURES):
+        linear = results.get(f"V8_{theta1}_{theta2}_{dv}_linear")
+        nonlinear = results.get(f"V8_{theta1}_{theta2}_{dv}_nonlinear")
+        if linear is None or nonlinear is None:
+            continue
+        counted += 1
+        start = (math.radians(theta1), math.radians(theta2))
+        target = (start[0] + math.radians(dv), start[1] + math.radians(dv))
+        ours = table_v8_row(linear["cosim"], nonlinear["cosim"], start, target)
+        ref_err = max_error(linear["reference"], nonlinear["reference"]).value_deg
+        printed = thesis[(theta1, theta2, dv)]
+        slip_matches += ours["slip"] == printed["slip"]
+        relative = abs(ours["max_err_deg"] - ref_err) / abs(ref_err)
+        err_within += relative <= 0.02
+        table_rows.append(
+            {
+                "theta10": theta1, "theta20": theta2, "dv": dv,
+                "lin_po": round(ours["lin_po_deg"], 3), "lin_st": round(ours["lin_st_s"], 2),
+                "nl_po": round(ours["nl_po_deg"], 3), "nl_st": round(ours["nl_st_s"], 2),
+                "max_err": round(abs(ours["max_err_deg"]), 3), "slip": ours["slip"],
+            }
+        )
+        lines.append(
+            f"| {theta1} | {theta2} | {dv} | {ours['lin_po_deg']:.2f} | {ours['lin_st_s']:.2f} ({printed['lin_st']}) | "
+            f"{ours['nl_po_deg']:.2f} ({printed['nl_po']}) | {ours['nl_st_s']:.2f} ({printed['nl_st']}) | "
+            f"{abs(ours['max_err_deg']):.3f} ({printed['max_err']}) | {abs(ref_err):.3f} | {100 * relative:.3f} % | "
+            f"{ours['slip']} ({printed['slip']}) | {figure} |"
+        )
+        four_panel_figure(
+            linear["cosim"], nonlinear["cosim"], figures / f"Figure_{figure}.png",
+            f"Figure {figure}: {dv} deg step to both joints around theta10 = {theta1} deg, theta20 = {theta2} deg",
+        )
+    with open(out_dir / "table_V8.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=["theta10", "theta20", "dv", "lin_po", "lin_st", "nl_po", "nl_st", "max_err", "slip"])
+        writer.writeheader()
+        writer.writerows(table_rows)
+    lines += [
+        "",
+        f"Slip column equal to the thesis' in {slip_matches} of {counted} rows; max. error of the co-simulation within",
+        f"2 % of the monolithic reference in {err_within} of {counted} rows.",
+        "",
+    ]
+    _other_figures(lines, results, figures)
+    if coupling_rows:
+        lines += [
+            "## Coupling error against the communication step",
+            "",
+            "10 deg step of both joints, linear arm (PlanarArmLinear), 6 s, max deviation [deg] from the monolithic",
+            "linear loop. `inf`: the coupled loop diverged.",
+            "",
+        ]
+        steps = sorted({h for _, h, _ in coupling_rows})
+        lines.append("| scheme | " + " | ".join(f"h = {h * 1e3:g} ms" for h in steps) + " |")
+        lines.append("| --- |" + " --- |" * len(steps))
+        for scheme in dict.fromkeys(r[0] for r in coupling_rows):
+            values = {h: e for s, h, e in coupling_rows if s == scheme}
+            lines.append(f"| {scheme} | " + " | ".join(f"{values[h]:.2e}" if math.isfinite(values[h]) else "diverges" for h in steps) + " |")
+        coupling_error_figure(coupling_rows, figures / "coupling_error.png", "Jacobi coupling error, 10 deg step, linear arm")
+        lines += ["", "![coupling error](figures/coupling_error.png)", ""]
+    walls = [(name, r["wall"], next(c for c in cases if c.name == name).stop_time) for name, r in results.items() if r.get("wall")]
+    if walls:
+        per_second = [w / stop for _, w, stop in walls]
+        lines += [
+            "## Cost",
+            "",
+            f"Co-simulation wall time per simulated second over the {len(walls)} runs simulated now: median "
+            f"{np.median(per_second):.3f} s, max {max(per_second):.3f} s (two processes sharing two cores).",
+            "",
+        ]
+    (out_dir / "report.md").write_text("\n".join(lines) + "\n")
+
+
+def _other_figures(lines, results, figures):
+    data = json.loads((thesis_data_directory() / "thesis_figures.json").read_text())
+    lines += ["## Figures V.15-V.20 and the numbers the text quotes", "", "| quantity | thesis | ours (co-sim) | ours (monolithic) |", "| --- | --- | --- | --- |"]
+
+    def pair(stem):
+        return results.get(f"{stem}_linear"), results.get(f"{stem}_nonlinear")
+
+    linear, nonlinear = pair("V15_ramp")
+    if linear and nonlinear:
+        ours = max_electrical_angle(nonlinear["cosim"])
+        reference = max_electrical_angle(nonlinear["reference"])
+        lines.append(f"| Fig. V.15 ramp (0.625 s, 50 deg): max stepper torque angle [deg(el)] | {data['fig_V15_max_stepper_angle']['value']} | {ours:.1f} | {reference:.1f} |")
+        four_panel_figure(linear["cosim"], nonlinear["cosim"], figures / "Figure_V.15.png", "Figure V.15: ramp command (50 deg in 0.625 s) to both joints")
+    for stem, key, figure in (("V18_joint1", "fig_V18_joint1_only_max_error", "V.18"), ("V19_joint2", "fig_V19_joint2_only_max_error", "V.19")):
+        linear, nonlinear = pair(stem)
+        if linear and nonlinear:
+            ours = max_error(linear["cosim"], nonlinear["cosim"]).value_deg
+            reference = max_error(linear["reference"], nonlinear["reference"]).value_deg
+            lines.append(f"| Fig. {figure}: max error, 50 deg step of joint {stem[-1]} only [deg] | {data[key]['value']} | {ours:.3f} | {reference:.3f} |")
+            four_panel_figure(linear["cosim"], nonlinear["cosim"], figures / f"Figure_{figure}.png", f"Figure {figure}: 50 deg step of joint {stem[-1]} only")
+    linear, nonlinear = pair("V20_shifted")
+    if linear and nonlinear:
+        ours = max_error(linear["cosim"], nonlinear["cosim"]).value_deg
+        reference = max_error(linear["reference"], nonlinear["reference"]).value_deg
+        lines.append(f"| Fig. V.20 (poles -90, -80): max error of the 10 deg step [deg] | (not printed) | {ours:.3f} | {reference:.3f} |")
+        four_panel_figure(linear["cosim"], nonlinear["cosim"], figures / "Figure_V.20.png", "Figure V.20: 10 deg step, real poles shifted to -90, -80")
+    from plant_fmu.kinematics import THESIS_LINE
+
+    for duration, figure in ((20, "V.16"), (60, "V.17")):
+        linear, nonlinear = pair(f"V{16 if duration == 20 else 17}_line_{duration}s")
+        if linear and nonlinear:
+            deviation = np.max(np.abs(nonlinear["cosim"]["y_tip"] - THESIS_LINE[0][1]))
+            lines.append(f"| Fig. {figure}: straight line in {duration} s, max deviation of the tip from y = 0.40 m [cm] | (plotted) | {100 * deviation:.2f} | - |")
+            line = np.array(THESIS_LINE).T
+            trajectory_figure(nonlinear["cosim"], linear["cosim"], line, figures / f"Figure_{figure}.png",
+                              f"Figure {figure}: straight line from x = -70 cm to 70 cm in {duration} s")
+    lines.append("")

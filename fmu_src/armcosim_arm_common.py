@@ -1,0 +1,155 @@
+"""What the two plant FMUs (PlanarArm, PlanarArmLinear) share: interface, parameters, outputs.
+
+Bundled as the top-level module ``armcosim_arm_common`` into both plant FMUs.
+
+Interface (a contract with the master and the controller FMU): inputs ``u1``, ``u2`` [V]; outputs
+``theta1``, ``theta2`` [rad, absolute: link 1 from the x axis, link 2 relative to link 1, Fig. II.3],
+``omega1``, ``omega2`` [rad/s], ``tau1``, ``tau2`` [N.m], ``x_tip``, ``y_tip`` [m] and ``slip``;
+parameters ``theta1_0``, ``theta2_0`` (the arm starts at rest there with the drives aligned, zero
+torque), the constants of Table II.1 and ``input_extrapolation_order``. No output depends directly
+on ``u`` (the drives integrate it, Fig. II.1).
+"""
+
+from __future__ import annotations
+
+import armcosim_fmi_support as fmi
+from plant_fmu.kinematics import forward_kinematics
+from plant_fmu.parameters import ArmParameters
+
+#: ArmParameters fields, in the order of the FMU parameters.
+ARM_FIELDS = ("m1", "m2", "I1", "I2", "lc1", "lc2", "l1", "l2", "kf", "kv", "ktau", "tau_max")
+
+_ARM_DESCRIPTIONS = {
+    "m1": ("kg", "mass of link 1 (Table II.1)"),
+    "m2": ("kg", "mass of link 2 (Table II.1)"),
+    "I1": ("kg.m2", "moment of inertia of link 1 about its centre of mass (Table II.1)"),
+    "I2": ("kg.m2", "moment of inertia of link 2 about its centre of mass (Table II.1)"),
+    "lc1": ("m", "distance from joint 1 to the centre of mass of link 1 (Table II.1)"),
+    "lc2": ("m", "distance from joint 2 to the centre of mass of link 2 (Table II.1)"),
+    "l1": ("m", "length of link 1, joint 1 to joint 2 (Table II.1)"),
+    "l2": ("m", "length of link 2, joint 2 to the tip (Table II.1)"),
+    "kf": ("N.m.s/rad", "viscous friction coefficient of each joint (Table II.1, Eq. II.2.1)"),
+    "kv": ("rad/(V.s)", "drive constant: drive angle rate per input volt, x5' = kv u1 (Fig. II.1)"),
+    "ktau": ("N.m/rad", "stepper stiffness at the joint: tau1 = ktau (x5 - theta1) (Fig. II.1)"),
+    "tau_max": ("N.m", "joint torque at the end of the stepper's linear range, 45 electrical deg (Fig. II.2)"),
+}
+
+_DEFAULTS = ArmParameters()
+
+
+def arm_parameter_vars(fields=ARM_FIELDS):
+    """Parameters for the given ArmParameters fields, defaults from Table II.1."""
+    return [
+        fmi.real_parameter(name, getattr(_DEFAULTS, name), _ARM_DESCRIPTIONS[name][0], _ARM_DESCRIPTIONS[name][1])
+        for name in fields
+    ]
+
+
+def arm_description(name):
+    """(unit, description) of an ArmParameters field."""
+    return _ARM_DESCRIPTIONS[name]
+
+
+_ANGLES = ("theta1_0", "theta2_0")
+_TIP = ("theta1_0", "theta2_0", "l1", "l2")
+
+
+def plant_variables(extra_parameters=()):
+    """The plant FMUs' variables: inputs, outputs, then parameters (value references in this order)."""
+    return [
+        fmi.real_input("u1", "V", "drive 1 input voltage; the drive angle follows x5' = kv u1 (Fig. II.1)"),
+        fmi.real_input("u2", "V", "drive 2 input voltage; the drive angle follows x6' = kv u2 (Fig. II.1)"),
+        fmi.real_output("theta1", "rad", "angle of link 1 from the x axis (absolute, Fig. II.3)",
+                        initial_depends_on=("theta1_0",)),
+        fmi.real_output("theta2", "rad", "angle of link 2 relative to link 1 (absolute, Fig. II.3)",
+                        initial_depends_on=("theta2_0",)),
+        fmi.real_output("omega1", "rad/s", "angular rate of joint 1, theta1'"),
+        fmi.real_output("omega2", "rad/s", "angular rate of joint 2, theta2'"),
+        fmi.real_output("tau1", "N.m", "stepper torque at joint 1, ktau (x5 - theta1) (Fig. II.1)"),
+        fmi.real_output("tau2", "N.m", "stepper torque at joint 2, ktau (x6 - theta2) (Fig. II.1)"),
+        fmi.real_output("x_tip", "m", "x coordinate of the tip of link 2 (Fig. II.3)", initial_depends_on=_TIP),
+        fmi.real_output("y_tip", "m", "y coordinate of the tip of link 2 (Fig. II.3)", initial_depends_on=_TIP),
+        fmi.boolean_output(
+            "slip",
+            "true while a stepper is outside its linear range, |ktau (x5 - theta1)| > tau_max or "
+            "|ktau (x6 - theta2)| > tau_max (Fig. II.2: the thesis' slip criterion)",
+        ),
+        fmi.real_parameter("theta1_0", 0.0, "rad",
+                           "initial angle of link 1; the arm starts at rest with drive 1 aligned (zero torque)"),
+        fmi.real_parameter("theta2_0", 0.0, "rad",
+                           "initial angle of link 2 relative to link 1; at rest, drive 2 aligned (zero torque)"),
+        *arm_parameter_vars(),
+        fmi.integer_parameter(
+            "input_extrapolation_order", 0,
+            "how u1, u2 are applied over a communication step: 0 held (FMI's default), 1 linear, "
+            "2 quadratic extrapolation through the values at the last 2 or 3 communication points "
+            "(lower order while fewer points exist)",
+            min=0, max=2,
+        ),
+        *extra_parameters,
+    ]
+
+
+class ArmSlave(fmi.CosimSlave):
+    """Common part of the plant slaves. Subclasses implement ``build_model``, ``step`` and
+    ``absolute_state`` (the state of Eq. II.3.2 in absolute coordinates)."""
+
+    DEFAULT_EXPERIMENT = (0.0, 6.0, 2.5e-4)
+    LAZY_OUTPUTS = ("x_tip", "y_tip")  # forward_kinematics costs ~2 us; computed only when read
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        vr = self._vr
+        self._vr_u = (vr["u1"], vr["u2"])
+        self._vr_out = tuple(vr[n] for n in ("theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "slip"))
+        self._history = fmi.InputHistory(2, 0)
+        self._params = None
+
+    def build(self, p):
+        problems = []
+        order = p["input_extrapolation_order"]
+        if order not in (0, 1, 2):
+            problems.append(f"input_extrapolation_order must be 0, 1 or 2, got {order!r}")
+        try:
+            params = ArmParameters(**{name: p[name] for name in ARM_FIELDS})
+        except ValueError as error:
+            problems.extend(getattr(error, "problems", [str(error)]))
+            params = None
+        problems.extend(self.check_parameters(p))
+        if problems:
+            raise fmi.FmuError(problems)
+        self._params = params
+        self._history = fmi.InputHistory(2, order)
+        ktau, tau_max = params.ktau, params.tau_max
+        self._ktau = ktau
+        self._tau_max = tau_max
+        self.build_model(p, params)
+
+    def check_parameters(self, p):
+        """Extra parameter problems of a subclass (list of str)."""
+        return []
+
+    def input_coefficients(self, t):
+        """Record u at t and return its coefficient list over the step (see InputHistory)."""
+        val = self._val
+        vu1, vu2 = self._vr_u
+        return self._history.push_coefficients(t, (val[vu1], val[vu2]))
+
+    def compute_outputs(self):
+        th1, th2, w1, w2, x5, x6 = self.absolute_state()
+        tau1, tau2 = self.torques(th1, th2, x5, x6)
+        ktau, tau_max = self._ktau, self._tau_max
+        slip = abs(ktau * (x5 - th1)) > tau_max or abs(ktau * (x6 - th2)) > tau_max
+        val = self._val
+        for vr, value in zip(self._vr_out, (th1, th2, w1, w2, tau1, tau2, slip)):
+            val[vr] = value
+
+    def compute_lazy_outputs(self):
+        val, vr = self._val, self._vr
+        x_tip, y_tip = forward_kinematics(val[vr["theta1"]], val[vr["theta2"]], self._params)
+        val[vr["x_tip"]] = float(x_tip)
+        val[vr["y_tip"]] = float(y_tip)
+
+    def torques(self, th1, th2, x5, x6):
+        ktau = self._ktau
+        return ktau * (x5 - th1), ktau * (x6 - th2)

@@ -1,0 +1,77 @@
+"""PlanarArm: the nonlinear two-link arm with its stepper drives as an FMI 2.0 co-simulation slave.
+
+Eqs. II.2.1-II.2.5 and II.3.3, integrated by classical RK4 (``plant_fmu.dynamics.make_rk4_stepper``)
+in ``ceil(h / max_substep)`` equal substeps per communication step, with the drive angles integrated
+exactly for the held or extrapolated input polynomial. With the default ``max_substep`` (measured by
+``plant_fmu.accuracy``) the angle error stays below 1e-6 rad per simulated second whatever the
+communication step. Built by ``cosim.build`` with pythonfmu; module name unique across our FMUs.
+"""
+import armcosim_arm_common as arm
+import armcosim_fmi_support as fmi
+from plant_fmu.dynamics import DEFAULT_MAX_SUBSTEP, TORQUE_MODELS, make_rk4_stepper, make_torque_function
+
+
+class PlanarArm(arm.ArmSlave):
+    MODEL_DESCRIPTION = (
+        "Nonlinear two-link planar arm driven by two stepper motors (Doustmohammadi 1991, Ch. II); "
+        "RK4 substeps inside each communication step"
+    )
+    VARIABLES = arm.plant_variables(
+        extra_parameters=(
+            fmi.real_parameter(
+                "max_substep", DEFAULT_MAX_SUBSTEP, "s",
+                "largest RK4 substep inside a communication step; the default keeps the angle error "
+                "below 1e-6 rad per simulated second",
+                min=0.0,
+            ),
+            fmi.integer_parameter(
+                "torque_model", 0,
+                "stepper torque-angle characteristic (Fig. II.2): 0 linear spring ktau (x5 - theta1), "
+                "the thesis' model; 1 saturated at +-tau_max",
+                min=0, max=1,
+            ),
+        )
+    )
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._x = (0.0,) * 6
+        self._advance = None
+
+    def check_parameters(self, p):
+        problems = []
+        if p["torque_model"] not in (0, 1):
+            problems.append(f"torque_model must be 0 (linear) or 1 (saturated), got {p['torque_model']!r}")
+        if not p["max_substep"] > 0.0:
+            problems.append(f"max_substep must be a finite number > 0 [s], got {p['max_substep']!r}")
+        return problems
+
+    def build_model(self, p, params):
+        model = TORQUE_MODELS[p["torque_model"]]
+        self._advance = make_rk4_stepper(params, torque_model=model)
+        self._torques = make_torque_function(params, torque_model=model)
+        self._max_substep = p["max_substep"]
+
+    def reset_state(self):
+        val, vr = self._val, self._vr
+        th1, th2 = float(val[vr["theta1_0"]]), float(val[vr["theta2_0"]])
+        self._x = (th1, th2, 0.0, 0.0, th1, th2)
+        self._history.clear()
+
+    def step(self, t, h):
+        c = self.input_coefficients(t)
+        n = len(c)
+        self._x = self._advance(self._x, c[0:n:2], c[1:n:2], h, self._max_substep)
+
+    def absolute_state(self):
+        return self._x
+
+    def torques(self, th1, th2, x5, x6):
+        return self._torques(self._x)
+
+    def hidden_state(self):
+        return {"x": list(self._x), "history": self._history.to_json()}
+
+    def restore_hidden_state(self, data):
+        self._x = tuple(float(v) for v in data["x"])
+        self._history.restore(data["history"])

@@ -1,0 +1,295 @@
+"""PolePlacementController: the thesis' compensator (Figure I.2, Eq. IV.2.5) as an FMI 2.0 slave.
+
+    u = G (v - theta_eq) + w,   w = Q^-1(s) [K(s) u + H(s) (y - theta_eq)]
+
+designed at initialisation by ``controller_fmu.manipulator_design`` and realised in state space
+(order 4, inputs [u1, u2, y1, y2]). Over a communication step [t, t + h] the state is advanced
+exactly (``controller_fmu.discretization``; step maps cached per h, see
+``armcosim_fmi_support.canonical_step``) with
+
+* y held at its value at t (``input_extrapolation_order`` = 0) or extrapolated through its values at
+  the last 2 or 3 communication points (1, 2);
+* the K(s)u path fed by the u this FMU output at t -- the value a master read at t, else the value
+  for the current inputs -- held (``u_path_extrapolation_order`` = 0) or extrapolated from its own
+  past outputs exactly as a plant with that ``input_extrapolation_order`` extrapolates its u. The
+  two must match: the loop is stable only because the K(s)u path sees the u that drives the plant
+  (NOTES.md).
+
+The output reacts at once to inputs set at the current communication point (direct feedthrough
+from v and y); right after a doStep, before any input is set, it is computed with y extrapolated to
+t + h (held y for order 0), which is what a master of FMI 2.0's Jacobi scheme reads.
+"""
+from operator import mul
+
+import numpy as np
+
+import armcosim_fmi_support as fmi
+from controller_fmu import manipulator_design
+from controller_fmu.discretization import polynomial_hold_discretization
+from controller_fmu.manipulator import THESIS_OBSERVER_POLES, THESIS_POLES
+from plant_fmu.parameters import ArmParameters
+
+_DESIGN_ARM_FIELDS = ("m1", "m2", "I1", "I2", "lc1", "lc2", "l1", "kf", "ktau")
+_ARM_TEXT = {
+    "m1": ("kg", "mass of link 1 (Table II.1)"),
+    "m2": ("kg", "mass of link 2 (Table II.1)"),
+    "I1": ("kg.m2", "moment of inertia of link 1 about its centre of mass (Table II.1)"),
+    "I2": ("kg.m2", "moment of inertia of link 2 about its centre of mass (Table II.1)"),
+    "lc1": ("m", "distance from joint 1 to the centre of mass of link 1 (Table II.1)"),
+    "lc2": ("m", "distance from joint 2 to the centre of mass of link 2 (Table II.1)"),
+    "l1": ("m", "length of link 1 (Table II.1)"),
+    "kf": ("N.m.s/rad", "viscous friction coefficient of each joint (Table II.1)"),
+    "ktau": ("N.m/rad", "stepper stiffness at the joint (Fig. II.1)"),
+}
+_DEFAULT_ARM = ArmParameters()
+_POLE_NAMES = tuple(f"p{i}_{part}" for i in range(1, 7) for part in ("re", "im"))
+_OBS_NAMES = tuple(f"obs{i}" for i in range(1, 5))
+_DESIGN_INPUTS = ("theta2_eq",) + _POLE_NAMES + _OBS_NAMES + ("kv",) + _DESIGN_ARM_FIELDS
+_INPUTS = ("v1", "v2", "y1", "y2")
+
+
+def _sigma_text(k):
+    # Eq. IV.2.10: C1 sigma0..3, C2 4..7, C3 8..12, C4 13..17, C5 18..21, C6 22..25, C7 26..30, C8 31..35
+    for j, (first, last, path) in enumerate(
+        (
+            (0, 3, "u1 -> u1"), (4, 7, "u2 -> u1"), (8, 12, "y1 -> u1"), (13, 17, "y2 -> u1"),
+            (18, 21, "u2 -> u2"), (22, 25, "u1 -> u2"), (26, 30, "y2 -> u2"), (31, 35, "y1 -> u2"),
+        ),
+        start=1,
+    ):
+        if first <= k <= last:
+            return (f"coefficient of s^{k - first} in the numerator of C{j}(s) (path {path}) over "
+                    f"|Q(s)| (Eq. IV.2.10)")
+    raise ValueError(k)
+
+
+def _variables():
+    thesis = [complex(p) for p in THESIS_POLES]
+    variables = [
+        fmi.real_input("v1", "rad", "commanded angle of link 1 (absolute)"),
+        fmi.real_input("v2", "rad", "commanded angle of link 2 relative to link 1 (absolute)"),
+        fmi.real_input("y1", "rad", "measured angle of link 1 (absolute), the plant's theta1"),
+        fmi.real_input("y2", "rad", "measured angle of link 2 (absolute), the plant's theta2"),
+        fmi.real_output("u1", "V", "drive 1 voltage, u = G (v - theta_eq) + Q^-1(s)[K(s) u + H(s) y] (Eq. IV.2.5)",
+                        depends_on=_INPUTS, initial_depends_on=_INPUTS + ("theta1_eq",) + _DESIGN_INPUTS),
+        fmi.real_output("u2", "V", "drive 2 voltage, u = G (v - theta_eq) + Q^-1(s)[K(s) u + H(s) y] (Eq. IV.2.5)",
+                        depends_on=_INPUTS, initial_depends_on=_INPUTS + ("theta1_eq",) + _DESIGN_INPUTS),
+        fmi.real_parameter("theta1_eq", 0.0, "rad", "angle of link 1 at the design equilibrium"),
+        fmi.real_parameter("theta2_eq", 0.0, "rad",
+                           "angle of link 2 (relative) at the design equilibrium; the arm is linearised there"),
+    ]
+    for i, pole in enumerate(thesis, start=1):
+        joint = 1 if i <= 3 else 2
+        variables.append(fmi.real_parameter(
+            f"p{i}_re", pole.real, "1/s",
+            f"real part of closed-loop pole p_d{i} (a root of w{joint}(s), Eq. IV.1.3)"))
+        variables.append(fmi.real_parameter(
+            f"p{i}_im", pole.imag, "1/s",
+            f"imaginary part of closed-loop pole p_d{i} (a root of w{joint}(s), Eq. IV.1.3)"))
+    for i, root in enumerate(THESIS_OBSERVER_POLES, start=1):
+        variables.append(fmi.real_parameter(
+            f"obs{i}", float(np.real(root)), "1/s", f"root {i} of |Q(s)| (Eq. IV.1.11), the observer's dynamics"))
+    variables.append(fmi.real_parameter("kv", _DEFAULT_ARM.kv, "rad/(V.s)",
+                                        "drive constant used by the design (Fig. II.1)"))
+    for name in _DESIGN_ARM_FIELDS:
+        unit, text = _ARM_TEXT[name]
+        variables.append(fmi.real_parameter(name, getattr(_DEFAULT_ARM, name), unit, text))
+    variables.append(fmi.integer_parameter(
+        "input_extrapolation_order", 0,
+        "how y1, y2 are applied over a communication step: 0 held, 1 linear, 2 quadratic extrapolation "
+        "through the last 2 or 3 communication points",
+        min=0, max=2))
+    variables.append(fmi.integer_parameter(
+        "u_path_extrapolation_order", 0,
+        "what the K(s)u path assumes the plant does with u over a step: 0 held, 1 linear, 2 quadratic "
+        "extrapolation of this FMU's own outputs; must equal the plant's input_extrapolation_order",
+        min=0, max=2))
+    for i, j in ((1, 1), (1, 2), (2, 1), (2, 2)):
+        variables.append(fmi.calculated_parameter(
+            f"g{i}{j}", "V/rad", f"element ({i},{j}) of the input gain G (Eq. IV.1.10)",
+            initial_depends_on=_DESIGN_INPUTS))
+    for k in range(36):
+        variables.append(fmi.calculated_parameter(f"sigma{k}", None, f"sigma{k}: " + _sigma_text(k),
+                                                  initial_depends_on=_DESIGN_INPUTS))
+    for k in range(4):
+        variables.append(fmi.calculated_parameter(
+            f"q{k}", None, f"coefficient of s^{k} in |Q(s)| = s^4 + q3 s^3 + q2 s^2 + q1 s + q0 (Eq. IV.1.11)",
+            initial_depends_on=_OBS_NAMES))
+    return variables
+
+
+def _pole_problems(p):
+    """Problems of the pole parameters, each naming its FMU variables."""
+    problems = []
+    for group, joint in (((1, 2, 3), 1), ((4, 5, 6), 2)):
+        poles = {i: complex(p[f"p{i}_re"], p[f"p{i}_im"]) for i in group}
+        for i, pole in poles.items():
+            if not pole.real < 0.0:
+                problems.append(
+                    f"p{i}_re must be < 0 (pole p_d{i} = {pole.real:g}{pole.imag:+g}j must lie in the "
+                    f"left half plane), got {pole.real!r}")
+        remaining = list(poles.items())
+        while remaining:
+            i, pole = remaining.pop(0)
+            tolerance = 1e-9 * max(1.0, abs(pole))
+            if abs(pole.imag) <= tolerance:
+                continue
+            match = [k for k, (_, other) in enumerate(remaining) if abs(other - pole.conjugate()) <= tolerance]
+            if match:
+                remaining.pop(match[0])
+            else:
+                names = ", ".join(f"p{g}" for g in group)
+                problems.append(
+                    f"p{i}_im: pole p_d{i} = {pole.real:g}{pole.imag:+g}j has no complex-conjugate partner "
+                    f"among {names} (w{joint}(s) of Eq. IV.1.3 must have real coefficients)")
+    for name in _OBS_NAMES:
+        if not p[name] < 0.0:
+            problems.append(f"{name} must be < 0 (a root of |Q(s)| in the left half plane), got {p[name]!r}")
+    return problems
+
+
+class PolePlacementController(fmi.CosimSlave):
+    MODEL_DESCRIPTION = (
+        "Wolovich pole-placement compensator with state estimation for the planar arm "
+        "(Doustmohammadi 1991, Ch. III-IV), integrated exactly per communication step"
+    )
+    VARIABLES = _variables()
+    WATCHED_READS = ("u1", "u2")
+    DEFAULT_EXPERIMENT = (0.0, 6.0, 2.5e-4)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        vr = self._vr
+        self._vr_v = (vr["v1"], vr["v2"])
+        self._vr_y = (vr["y1"], vr["y2"])
+        self._vr_u = (vr["u1"], vr["u2"])
+        self._x = [0.0] * 4
+        self._u_hist = fmi.InputHistory(2, 0)
+        self._y_hist = fmi.InputHistory(2, 0)
+        self._u_read = [None, None]
+        self._y_ext = None
+        self._rows = fmi.StepMapCache(self._step_rows)
+        self.design = None
+
+    # -------------------------------------------------------------- design
+    def build(self, p):
+        problems = []
+        for name in ("input_extrapolation_order", "u_path_extrapolation_order"):
+            if p[name] not in (0, 1, 2):
+                problems.append(f"{name} must be 0, 1 or 2, got {p[name]!r}")
+        problems.extend(_pole_problems(p))
+        try:
+            params = ArmParameters(kv=p["kv"], **{name: p[name] for name in _DESIGN_ARM_FIELDS})
+        except ValueError as error:
+            problems.extend(getattr(error, "problems", [str(error)]))
+            params = None
+        if problems:
+            raise fmi.FmuError(problems)
+        poles = [complex(p[f"p{i}_re"], p[f"p{i}_im"]) for i in range(1, 7)]
+        observer = [p[name] for name in _OBS_NAMES]
+        design = manipulator_design(p["theta2_eq"], poles=poles, observer_poles=observer, params=params,
+                                    kv=p["kv"])
+        Ac, Bc, Cc, Dc = (np.asarray(m, dtype=float) for m in design.compensator.state_space())
+        if Ac.shape != (4, 4) or Bc.shape != (4, 4) or Cc.shape != (2, 4) or Dc.shape != (2, 4):
+            raise fmi.FmuError(f"the design's realisation has shapes {Ac.shape}, {Bc.shape}, {Cc.shape}, "
+                               f"{Dc.shape}; expected order 4 with inputs [u1, u2, y1, y2]")
+        # u = G (v - eq) + Cc x + Du u + Dy (y - eq)  =>  u = M [Cc | Dy | G] [x; y - eq; v - eq]
+        M = np.linalg.inv(np.eye(2) - Dc[:, :2])
+        out = M @ np.hstack([Cc, Dc[:, 2:], design.G])
+        self._out_rows = tuple(tuple(float(v) for v in row) for row in out)
+        self._Ac, self._Bc = Ac, Bc
+        self._order = max(p["input_extrapolation_order"], p["u_path_extrapolation_order"])
+        self._u_hist = fmi.InputHistory(2, p["u_path_extrapolation_order"])
+        self._y_hist = fmi.InputHistory(2, p["input_extrapolation_order"])
+        self._eq = (float(p["theta1_eq"]), float(p["theta2_eq"]))
+        self._rows.clear()
+        self.design = design
+        val, vr = self._val, self._vr
+        G = design.G
+        for i in range(2):
+            for j in range(2):
+                val[vr[f"g{i + 1}{j + 1}"]] = float(G[i, j])
+        for k, s in enumerate(design.sigma):
+            val[vr[f"sigma{k}"]] = float(s)
+        for k, q in enumerate(design.q):
+            val[vr[f"q{k}"]] = float(q)
+
+    def _step_rows(self, h, nu, ny):
+        """Rows of [Phi | Gamma_u | Gamma_y] for z = [x; c_u; c_y], c_u of length nu, c_y of ny."""
+        Phi, Gammas = polynomial_hold_discretization(self._Ac, self._Bc, h, self._order)
+        # c_u = [c0(u1), c0(u2), c1(u1), ...] feeds columns 0, 1 of each Gamma_k, c_y columns 2, 3
+        return tuple(
+            tuple(float(v) for v in Phi[i])
+            + tuple(float(Gammas[k // 2][i, k % 2]) for k in range(nu))
+            + tuple(float(Gammas[k // 2][i, 2 + k % 2]) for k in range(ny))
+            for i in range(4)
+        )
+
+    # -------------------------------------------------------------- state and outputs
+    def reset_state(self):
+        # _u_read is kept: a u read in initialization mode is what the plant starts with
+        self._x = [0.0] * 4
+        self._u_hist.clear()
+        self._y_hist.clear()
+        self._y_ext = None
+
+    def compute_outputs(self):
+        val = self._val
+        eq1, eq2 = self._eq
+        vy1, vy2 = self._vr_y
+        y_ext, fresh = self._y_ext, self._fresh
+        y1 = val[vy1] if (y_ext is None or vy1 in fresh) else y_ext[0]
+        y2 = val[vy2] if (y_ext is None or vy2 in fresh) else y_ext[1]
+        vv1, vv2 = self._vr_v
+        z = self._x + [y1 - eq1, y2 - eq2, val[vv1] - eq1, val[vv2] - eq2]
+        r1, r2 = self._out_rows
+        vu1, vu2 = self._vr_u
+        val[vu1] = sum(map(mul, r1, z))
+        val[vu2] = sum(map(mul, r2, z))
+
+    def on_read(self, vrs, values):
+        vu1, vu2 = self._vr_u
+        for vr, value in zip(vrs, values):
+            if vr == vu1:
+                self._u_read[0] = value
+            elif vr == vu2:
+                self._u_read[1] = value
+
+    def step(self, t, h):
+        val = self._val
+        r1, r2 = self._u_read
+        if self._stale and (r1 is None or r2 is None):
+            self.compute_outputs()  # the u for the current inputs, which no master has read yet
+            self._stale = False
+        vu1, vu2 = self._vr_u
+        cu = self._u_hist.push_coefficients(
+            t, (val[vu1] if r1 is None else r1, val[vu2] if r2 is None else r2)
+        )
+        vy1, vy2 = self._vr_y
+        cy = self._y_hist.push_coefficients(t, (val[vy1], val[vy2]))
+        y_ext = self._y_hist.evaluate(cy, h) if len(cy) > 2 else None
+        cy[0] -= self._eq[0]  # the compensator sees y - theta_eq
+        cy[1] -= self._eq[1]
+        key = (h, len(cu), len(cy))
+        rows = self._rows.maps.get(key) or self._rows.get(key)
+        z = self._x + cu + cy
+        r0, r1, r2, r3 = rows
+        self._x = [sum(map(mul, r0, z)), sum(map(mul, r1, z)), sum(map(mul, r2, z)), sum(map(mul, r3, z))]
+        self._y_ext = y_ext
+        self._u_read = [None, None]
+
+    def hidden_state(self):
+        return {
+            "x": list(self._x),
+            "u_history": self._u_hist.to_json(),
+            "y_history": self._y_hist.to_json(),
+            "u_read": list(self._u_read),
+            "y_ext": None if self._y_ext is None else list(self._y_ext),
+        }
+
+    def restore_hidden_state(self, data):
+        self._x = [float(v) for v in data["x"]]
+        self._u_hist.restore(data["u_history"])
+        self._y_hist.restore(data["y_history"])
+        self._u_read = [None if v is None else float(v) for v in data["u_read"]]
+        self._y_ext = None if data["y_ext"] is None else [float(v) for v in data["y_ext"]]

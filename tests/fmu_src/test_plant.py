@@ -1,0 +1,155 @@
+"""PlanarArm against an independent integration of the arm; PlanarArmLinear against expm."""
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+from numpy.polynomial import polynomial as P
+from scipy.integrate import solve_ivp
+
+from plant_fmu.dynamics import state_derivative
+from plant_fmu.kinematics import forward_kinematics
+from plant_fmu.linearization import linearize
+from plant_fmu.parameters import ArmParameters
+
+THETA0 = (0.3, -0.6)
+
+
+def u_signal(t, scale=1.0):
+    return (scale * (0.05 * math.sin(3.0 * t) + 0.02), scale * (-0.04 * math.cos(5.0 * t)))
+
+
+def input_polynomials(times, samples, k, order):
+    """Coefficients (lowest first, in tau = t - t_k) through the last order+1 samples; own code path."""
+    first = max(0, k - order)
+    taus = np.array(times[first : k + 1]) - times[k]
+    values = np.array(samples[first : k + 1])
+    degree = len(taus) - 1
+    return [P.polyfit(taus, values[:, i], degree) if degree else values[-1:, i] for i in range(2)]
+
+
+def reference_run(x0, times, samples, h, order, params, torque_model="linear"):
+    """solve_ivp (DOP853, rtol 1e-12) of state_derivative, one communication interval at a time."""
+    x = np.array(x0, dtype=float)
+    states = [x.copy()]
+    for k in range(len(times)):
+        coeffs = input_polynomials(times, samples, k, order)
+
+        def rhs(tau, state):
+            u = [P.polyval(tau, c) for c in coeffs]
+            return state_derivative(state, u, params, torque_model)
+
+        sol = solve_ivp(rhs, (0.0, h), x, method="DOP853", rtol=1e-12, atol=1e-13)
+        assert sol.success
+        x = sol.y[:, -1]
+        states.append(x.copy())
+    return np.array(states)
+
+
+def fmu_run(instance, times, samples, h):
+    outputs = []
+    names = ["theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "x_tip", "y_tip"]
+    outputs.append(instance.get_reals(names) + [instance.get("slip")])
+    for t, (u1, u2) in zip(times, samples):
+        instance.set(u1=u1, u2=u2)
+        instance.step(t, h)
+        outputs.append(instance.get_reals(names) + [instance.get("slip")])
+    return np.array(outputs, dtype=float)
+
+
+@pytest.mark.parametrize(
+    "order, h, torque_model, scale",
+    [(0, 5e-3, 0, 1.0), (2, 2.5e-3, 0, 1.0), (1, 1e-3, 1, 40.0)],
+    ids=["held-5ms", "quadratic-2.5ms", "saturated-linear-1ms"],
+)
+def test_planar_arm_agrees_with_solve_ivp(new_instance, order, h, torque_model, scale):
+    params = ArmParameters()
+    n = int(round(0.5 / h))
+    times = [k * h for k in range(n)]
+    samples = [u_signal(t, scale) for t in times]
+    arm = new_instance("PlanarArm").initialize(
+        theta1_0=THETA0[0], theta2_0=THETA0[1], input_extrapolation_order=order, torque_model=torque_model
+    )
+    out = fmu_run(arm, times, samples, h)
+    model = ("linear", "saturated")[torque_model]
+    ref = reference_run([THETA0[0], THETA0[1], 0, 0, THETA0[0], THETA0[1]], times, samples, h, order, params, model)
+    assert np.max(np.abs(out[:, :2] - ref[:, :2])) < 1e-6  # rad, over 0.5 s
+    assert np.max(np.abs(out[:, 2:4] - ref[:, 2:4])) < 1e-4  # rad/s
+    spring = params.ktau * np.stack([ref[:, 4] - ref[:, 0], ref[:, 5] - ref[:, 1]], axis=1)
+    tau = np.clip(spring, -params.tau_max, params.tau_max) if torque_model else spring
+    assert np.max(np.abs(out[:, 4:6] - tau)) < 1e-6 * params.ktau
+    tip = np.array([forward_kinematics(a, b, params) for a, b in ref[:, :2]])
+    assert np.max(np.abs(out[:, 6:8] - tip)) < 2e-6
+    slip = np.any(np.abs(spring) > params.tau_max, axis=1)
+    clear = np.all(np.abs(np.abs(spring) - params.tau_max) > 0.01 * params.tau_max, axis=1)
+    assert np.array_equal(out[clear, 8].astype(bool), slip[clear])
+    if torque_model:
+        assert slip.any()  # the saturated case does reach the plateau
+    assert arm.get("theta1") != THETA0[0]
+
+
+def test_planar_arm_starts_at_rest_aligned(new_instance):
+    params = ArmParameters()
+    arm = new_instance("PlanarArm").initialize(theta1_0=0.4, theta2_0=1.1)
+    th1, th2, w1, w2, tau1, tau2, x, y = arm.get_reals(
+        ["theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "x_tip", "y_tip"])
+    assert (th1, th2, w1, w2, tau1, tau2) == (0.4, 1.1, 0.0, 0.0, 0.0, 0.0)
+    assert (x, y) == pytest.approx(forward_kinematics(0.4, 1.1, params), abs=1e-15)
+    assert arm.get("slip") is False
+
+
+def _augmented_step(A, B, h, order):
+    """e^(M h) of [[A, B, 0], [0, 0, I], [0, 0, 0]] (order 1) or [[A, B], [0, 0]] (order 0)."""
+    n, m = B.shape
+    size = n + m * (order + 1)
+    M = np.zeros((size, size))
+    M[:n, :n] = A
+    M[:n, n : n + m] = B
+    if order == 1:
+        M[n : n + m, n + m :] = np.eye(m)
+    E = scipy.linalg.expm(M * h)
+    return E[:n, :n], [E[:n, n + k * m : n + (k + 1) * m] for k in range(order + 1)]
+
+
+@pytest.mark.parametrize("order, theta0", [(0, (0.0, 0.0)), (0, (0.2, 0.7)), (1, (-0.4, 1.3))])
+def test_planar_arm_linear_agrees_with_expm(new_instance, order, theta0):
+    params = ArmParameters()
+    h = 1e-3
+    times = [k * h for k in range(500)]
+    samples = [u_signal(t) for t in times]
+    arm = new_instance("PlanarArmLinear").initialize(
+        theta1_0=theta0[0], theta2_0=theta0[1], input_extrapolation_order=order
+    )
+    out = fmu_run(arm, times, samples, h)
+    A, B, C, D = linearize(theta0[0], theta0[1], params)
+    Phi, Gammas = _augmented_step(np.asarray(A), np.asarray(B), h, order)
+    x = np.zeros(6)
+    eq = np.array([theta0[0], theta0[1], 0, 0, theta0[0], theta0[1]])
+    ref = [eq.copy()]
+    for k in range(len(times)):
+        u = np.array(samples[k])
+        x_next = Phi @ x + Gammas[0] @ u
+        if order == 1 and k > 0:
+            x_next += Gammas[1] @ ((u - np.array(samples[k - 1])) / h)
+        x = x_next
+        ref.append(eq + x)
+    ref = np.array(ref)
+    assert np.max(np.abs(out[:, :2] - ref[:, :2])) < 1e-8
+    assert np.max(np.abs(out[:, 2:4] - ref[:, 2:4])) < 1e-7
+    tau = params.ktau * np.stack([ref[:, 4] - ref[:, 0], ref[:, 5] - ref[:, 1]], axis=1)
+    assert np.max(np.abs(out[:, 4:6] - tau)) < 1e-8 * params.ktau
+    assert np.max(np.abs(ref[:, :2] - eq[:2])) > 1e-3  # the test input does move the arm
+
+
+def test_variable_step_sizes(new_instance):
+    """canHandleVariableCommunicationStepSize: steps of different sizes give the same as equal ones."""
+    a = new_instance("PlanarArmLinear").initialize(input_extrapolation_order=0)
+    b = new_instance("PlanarArmLinear").initialize(input_extrapolation_order=0)
+    a.set(u1=0.1, u2=-0.05)
+    b.set(u1=0.1, u2=-0.05)
+    t = 0.0
+    for h in (1e-3, 2e-3, 1e-3):
+        a.step(t, h)
+        t += h
+    b.step(0.0, 4e-3)
+    assert a.get("theta1") == pytest.approx(b.get("theta1"), rel=1e-10, abs=1e-15)

@@ -1,0 +1,147 @@
+"""fmi2Reset, FMU state get/set/serialise (all hidden state), several instances per process."""
+import math
+
+import pytest
+
+PLANT_OUT = ["theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "x_tip", "y_tip"]
+
+CASES = {
+    "PlanarArm": (dict(theta1_0=0.1, theta2_0=0.4, input_extrapolation_order=2), PLANT_OUT,
+                  lambda t: dict(u1=0.05 * math.sin(7 * t), u2=0.03 * math.cos(4 * t))),
+    "PlanarArmLinear": (dict(theta1_0=-0.2, theta2_0=0.9, input_extrapolation_order=2), PLANT_OUT,
+                        lambda t: dict(u1=0.05 * math.sin(7 * t), u2=0.03 * math.cos(4 * t))),
+    "PolePlacementController": (
+        dict(theta2_eq=0.3, input_extrapolation_order=2, u_path_extrapolation_order=1),
+        ["u1", "u2"],
+        lambda t: dict(v1=0.1, v2=0.3, y1=0.01 * math.sin(9 * t), y2=0.3 + 0.01 * t),
+    ),
+}
+
+
+def _run(instance, inputs, outputs, t0, n, h, read_first=False):
+    """n steps from t0; returns the outputs after every step (as floats, compared bit for bit)."""
+    record = []
+    for k in range(n):
+        t = t0 + k * h
+        if read_first:  # Jacobi order: read, then set (exercises the controller's read tracking)
+            record.append(tuple(instance.get_reals(outputs)))
+        instance.set(**inputs(t))
+        instance.step(t, h)
+        record.append(tuple(instance.get_reals(outputs)))
+    return record
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_reset_replays_bit_identically(new_instance, name):
+    params, outputs, inputs = CASES[name]
+    instance = new_instance(name).initialize(**params)
+    first = _run(instance, inputs, outputs, 0.0, 40, 5e-4, read_first=True)
+    instance.fmu.reset()
+    instance.initialize(**params)
+    second = _run(instance, inputs, outputs, 0.0, 40, 5e-4, read_first=True)
+    assert first == second
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_fmu_state_replay_is_bit_identical(new_instance, name):
+    params, outputs, inputs = CASES[name]
+    h = 5e-4
+    instance = new_instance(name).initialize(**params)
+    _run(instance, inputs, outputs, 0.0, 25, h, read_first=True)
+    instance.get_reals(outputs)  # a read at t: part of the state for the controller
+    state = instance.fmu.getFMUstate()
+    first = _run(instance, inputs, outputs, 25 * h, 30, h, read_first=True)
+    instance.fmu.setFMUstate(state)
+    second = _run(instance, inputs, outputs, 25 * h, 30, h, read_first=True)
+    assert first == second
+    # serialised, and restored into another instance initialised with different parameters
+    serialized = instance.fmu.serializeFMUstate(state)
+    other = new_instance(name).initialize()
+    restored = other.fmu.deSerializeFMUstate(serialized)
+    other.fmu.setFMUstate(restored)
+    third = _run(other, inputs, outputs, 25 * h, 30, h, read_first=True)
+    assert third == first
+    instance.fmu.freeFMUstate(state)
+    other.fmu.freeFMUstate(restored)
+
+
+def test_state_includes_the_input_history(new_instance):
+    """With extrapolation the step depends on past inputs, which are not FMI variables."""
+    params, outputs, inputs = CASES["PlanarArmLinear"]
+    a = new_instance("PlanarArmLinear").initialize(**params)
+    a.set(u1=0.3)
+    a.step(0.0, 1e-3)
+    state = a.fmu.getFMUstate()
+    a.set(u1=0.0)
+    a.step(1e-3, 1e-3)
+    expected = a.get("theta1")
+    a.set(u1=-0.7)  # disturb history and state
+    a.step(2e-3, 1e-3)
+    a.fmu.setFMUstate(state)
+    a.set(u1=0.0)
+    a.step(1e-3, 1e-3)
+    assert a.get("theta1") == expected
+    a.fmu.freeFMUstate(state)
+
+
+@pytest.mark.parametrize("name", ["PlanarArm", "PolePlacementController"])
+def test_two_instances_in_one_process(new_instance, name):
+    params, outputs, inputs = CASES[name]
+    other_params = dict(params)
+    if name == "PlanarArm":
+        other_params.update(theta1_0=1.0, m2=2.0)
+    else:
+        other_params.update(theta2_eq=1.0, p3_re=-400.0)
+    alone_a = _run(new_instance(name).initialize(**params), inputs, outputs, 0.0, 30, 1e-3)
+    alone_b = _run(new_instance(name).initialize(**other_params), inputs, outputs, 0.0, 30, 1e-3)
+    a = new_instance(name).initialize(**params)
+    b = new_instance(name).initialize(**other_params)
+    together_a, together_b = [], []
+    for k in range(30):
+        together_a += _run(a, lambda t: inputs(t + 0.0), outputs, k * 1e-3, 1, 1e-3)
+        together_b += _run(b, inputs, outputs, k * 1e-3, 1, 1e-3)
+    assert together_a == alone_a
+    assert together_b == alone_b
+    assert alone_a != alone_b
+
+
+def test_plant_and_controller_fmus_side_by_side(new_instance):
+    """Different FMUs in one process (each with its own copy of pythonfmu's library)."""
+    arm = new_instance("PlanarArm").initialize()
+    c = new_instance("PolePlacementController").initialize(v1=0.1)
+    h = 2.5e-4
+    for k in range(20):
+        u1, u2 = c.get_reals(["u1", "u2"])
+        y1, y2 = arm.get_reals(["theta1", "theta2"])
+        arm.set(u1=u1, u2=u2)
+        c.set(y1=y1, y2=y2)
+        arm.step(k * h, h)
+        c.step(k * h, h)
+    assert arm.get("theta1") > 0.0
+
+
+def test_jittered_step_sizes_replay_bit_identically_from_a_cold_cache(new_instance):
+    """Masters compute h as a difference of communication points, so it jitters in its last bits;
+    the step maps are computed for the canonical h, so a restored state replays bit-identically in an
+    instance whose cache is empty, and the cache does not grow with the jitter."""
+    params, outputs, inputs = CASES["PolePlacementController"]
+    h = 1e-4
+    points = [k * h for k in range(81)]
+    a = new_instance("PolePlacementController").initialize(**params)
+
+    def run(instance, first, last):
+        record = []
+        for k in range(first, last):
+            t, step = points[k], points[k + 1] - points[k]
+            instance.set(**inputs(t))
+            instance.step(t, step)
+            record.append(tuple(instance.get_reals(outputs)))
+        return record
+
+    run(a, 0, 40)
+    serialized = a.fmu.serializeFMUstate(a.fmu.getFMUstate())
+    first = run(a, 40, 80)
+    assert len({points[k + 1] - points[k] for k in range(80)}) > 1  # the jitter is real
+    cold = new_instance("PolePlacementController").initialize(**params)
+    cold.fmu.setFMUstate(cold.fmu.deSerializeFMUstate(serialized))
+    assert run(cold, 40, 80) == first

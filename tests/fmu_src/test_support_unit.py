@@ -1,0 +1,74 @@
+"""Unit tests of fmu_src/armcosim_fmi_support.py's pure helpers (loaded under a private name)."""
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.polynomial import polynomial as P
+
+_PATH = Path(__file__).resolve().parents[2] / "fmu_src" / "armcosim_fmi_support.py"
+_spec = importlib.util.spec_from_file_location("_armcosim_fmi_support_under_test", _PATH)
+support = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(support)
+
+
+@pytest.mark.parametrize("channels", [2, 3])
+@pytest.mark.parametrize("order", [0, 1, 2])
+def test_input_history_is_the_interpolating_polynomial(order, channels):
+    rng = np.random.default_rng(order * 10 + channels)
+    history = support.InputHistory(channels, order)
+    times = np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 8))
+    samples = rng.normal(size=(8, channels))
+    for k, t in enumerate(times):
+        coefficients = history.push_coefficients(float(t), tuple(samples[k]))
+        first = max(0, k - order)
+        taus = times[first : k + 1] - t
+        degree = len(taus) - 1
+        assert len(coefficients) == channels * (degree + 1)
+        got = np.array(coefficients).reshape(degree + 1, channels)
+        for i in range(channels):
+            expected = P.polyfit(taus, samples[first : k + 1, i], degree) if degree else samples[k : k + 1, i]
+            np.testing.assert_allclose(got[:, i], expected, rtol=1e-9, atol=1e-9 * np.max(np.abs(expected)))
+        tau = 7e-4
+        np.testing.assert_allclose(
+            history.evaluate(coefficients, tau), [P.polyval(tau, got[:, i]) for i in range(channels)], rtol=1e-12)
+
+
+def test_input_history_state_round_trip():
+    a = support.InputHistory(2, 2)
+    for t, v in ((0.0, (1.0, 2.0)), (1e-3, (1.5, 2.5)), (2e-3, (1.7, 2.0))):
+        a.push(t, v)
+    b = support.InputHistory(2, 2)
+    b.restore(a.to_json())
+    assert b.coefficients() == a.coefficients()
+
+
+def test_repeated_time_replaces_the_newest_point():
+    history = support.InputHistory(2, 1)
+    history.push(0.0, (1.0, 1.0))
+    history.push(1e-3, (2.0, 2.0))
+    history.push(1e-3, (3.0, 3.0))
+    assert history.times == [1e-3, 0.0] and history.values[0] == (3.0, 3.0)
+
+
+def test_canonical_step_and_cache_aliasing():
+    assert support.canonical_step(2.5e-4) == 2.5e-4
+    jittered = (0.1 + 2.5e-4) - 0.1
+    assert jittered != 2.5e-4 and support.canonical_step(jittered) == 2.5e-4
+    built = []
+    cache = support.StepMapCache(lambda h, n: built.append((h, n)) or (h, n), size=8)
+    assert cache.get((jittered, 2)) == (2.5e-4, 2)
+    assert cache.get((2.5e-4, 2)) == (2.5e-4, 2)
+    assert cache.maps.get((jittered, 2)) == (2.5e-4, 2)
+    assert built == [(2.5e-4, 2)]
+    for k in range(20):
+        cache.get((1e-3 * (k + 1), 0))
+    assert len(cache.maps) <= 8
+
+
+def test_var_rejects_incomplete_declarations():
+    with pytest.raises(ValueError, match="start value"):
+        support.Var("u", "Real", "input", "an input")
+    with pytest.raises(ValueError, match="unit"):
+        support.Var("u", "Real", "input", "an input", start=0.0, unit="furlong")
+    assert support.real_input("a", "rad", "an angle").display_unit == "deg"
