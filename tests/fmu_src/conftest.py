@@ -1,14 +1,9 @@
-"""Session fixtures: the three FMUs, built once into a temporary folder and extracted once."""
+"""Session fixtures: the three FMUs extracted once (built once by tests/conftest.py)."""
 import pytest
-
-from cosim.build import build_fmus
 
 from .fmpy_harness import Extracted
 
-
-@pytest.fixture(scope="session")
-def fmu_paths(tmp_path_factory):
-    return build_fmus(tmp_path_factory.mktemp("fmus"))
+# fmu_paths (the three FMUs built once per session) lives in tests/conftest.py
 
 
 @pytest.fixture(scope="session")

@@ -1,0 +1,10 @@
+"""Fixtures shared by the test packages."""
+import pytest
+
+from cosim.build import build_fmus
+
+
+@pytest.fixture(scope="session")
+def fmu_paths(tmp_path_factory):
+    """The three FMUs, built once per session into a temporary folder."""
+    return build_fmus(tmp_path_factory.mktemp("fmus"))
