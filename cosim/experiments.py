@@ -212,9 +212,9 @@ def simulate_closed_loop(
     """
     master = Master(system)
     try:
-        def commands(t):
-            v1, v2 = command(t)
-            return {"v1": v1, "v2": v2}
+        def commands(times):
+            values = command(np.asarray(times, dtype=float))
+            return {"v1": values[0], "v2": values[1]}
 
         breakpoints = tuple(getattr(command, "breakpoints", ()) or ())
         return master.simulate(

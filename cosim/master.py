@@ -339,7 +339,8 @@ class Master:
         output_interval : float
             Recording interval [s], a whole multiple of ``step_size``.
         commands : callable
-            ``commands(t) -> {input_name: value}`` for the external inputs (SI units).
+            ``commands(times) -> {input_name: values}`` for the external inputs (SI units), called
+            once with the array of all communication points (and once with ``[start_time]``).
         record : sequence of str
             ``component.variable`` names of Real variables to record.
         writer : callable, optional
@@ -388,7 +389,16 @@ class Master:
         if not self._instantiated:
             self.instantiate()
         self._prepare_exchange()
-        self.initialize(start_time, stop_time, commands(start_time))
+        # The commands for every communication point at once: one vectorised call, not one per step.
+        ends = np.array([end for _, _, end in schedule])
+        table = {name: np.broadcast_to(np.asarray(values, dtype=float), ends.shape) for name, values in commands(ends).items()}
+        for name, values in table.items():
+            if name not in self._external:
+                raise UnknownVariableError(f"command {name!r} drives no input; inputs: {sorted(self._external)}")
+            if not np.all(np.isfinite(values)):
+                raise ValueError(f"command {name} is not finite at some communication point")
+        initial = {name: float(np.ravel(v)[0]) for name, v in commands(np.array([start_time])).items()}
+        self.initialize(start_time, stop_time, initial)
         recorders = self._recorders(record)
         names = _field_names(record)
         rows = []
@@ -396,16 +406,33 @@ class Master:
         rows.append(row)
         if writer is not None:
             writer(row)
-        units = list(self.units.values())
-        sources = list(self._exchange)
+        steppers = [(unit._do_step, unit.slave.component, unit) for unit in self.units.values()]
+        exchanges = []
+        for source, references, values, targets in self._exchange.values():
+            exchanges.append(
+                (source._get_real, source.slave.component, references, len(references), values, source,
+                 [(t._set_real, t.slave.component, tr, len(tr), tv, indices, t) for t, indices, tr, tv in targets])
+            )
+        external = self._external_groups(table)
         next_output = start_time + output_interval
         tolerance = 1e-9 * step_size
-        for time, step, end in schedule:
-            for unit in units:
-                unit.do_step(time, step)
-            for source in sources:
-                self._exchange_from(source)
-            self._set_external(commands(end))
+        for k, (time, step, end) in enumerate(schedule):
+            for do_step, component, unit in steppers:
+                if do_step(component, time, step, 1) > FMI2_WARNING:
+                    unit.do_step(time, step)  # repeats the call to raise with the FMU's status and name
+            for get_real, component, references, count, values, source, targets in exchanges:
+                if get_real(component, references, count, values) > FMI2_WARNING:
+                    source.get_reals(references, values)
+                for set_real, target_component, target_references, target_count, target_values, indices, target in targets:
+                    for j, index in enumerate(indices):
+                        target_values[j] = values[index]
+                    if set_real(target_component, target_references, target_count, target_values) > FMI2_WARNING:
+                        target.set_reals(target_references, target_values)
+            for set_real, component, references, count, values, columns, unit in external:
+                for j, column in enumerate(columns):
+                    values[j] = column[k]
+                if set_real(component, references, count, values) > FMI2_WARNING:
+                    unit.set_reals(references, values)
             if end >= next_output - tolerance or end >= stop_time - tolerance:
                 row = self._record(end, recorders)
                 rows.append(row)
@@ -417,6 +444,21 @@ class Master:
         self.terminate()
         dtype = [("time", np.float64)] + [(name, np.float64) for name in names]
         return np.array(rows, dtype=dtype)
+
+    def _external_groups(self, table):
+        """External inputs grouped by FMU: one fmi2SetReal per FMU and step."""
+        groups = {}
+        for name, columns in table.items():
+            unit, references, _ = self._external[name]
+            groups.setdefault(unit.name, (unit, [], []))
+            groups[unit.name][1].append(references[0])
+            groups[unit.name][2].append(columns.tolist())
+        result = []
+        for unit, references, columns in groups.values():
+            reference_array = (fmi2ValueReference * len(references))(*references)
+            result.append((unit._set_real, unit.slave.component, reference_array, len(references),
+                           (fmi2Real * len(references))(), columns, unit))
+        return result
 
     def _recorders(self, record):
         by_component = {}

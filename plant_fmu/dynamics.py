@@ -34,13 +34,15 @@ TORQUE_MODELS = ("linear", "saturated")
 #: ``python -m plant_fmu.accuracy`` (checked in tests/plant_fmu/test_dynamics.py) against DOP853 at
 #: rtol 1e-12, atol 1e-14, open loop over 1 s, u = 0.05 sin(3t) V or a 0.1 V step on both joints, from
 #: theta = (0, 0) and (0, 90 deg), the reference fed the same piecewise-quadratic input: the largest
-#: joint-angle error is 1.3e-9 rad per simulated second (linear torque; 2.0e-8 at 5e-4 s, 3.2e-7 at
-#: 1e-3 s, 5.1e-6 at 2e-3 s: fourth order) and 2.4e-8 rad/s with the saturated torque. Harsher inputs
+#: joint-angle error at 5e-4 s is 2.0e-8 rad per simulated second, 50 times inside the 1e-6 target
+#: (linear torque; 1.3e-9 at 2.5e-4 s, 3.2e-7 at 1e-3 s, 5.1e-6 at 2e-3 s: fourth order); 5e-4 s is
+#: one substep per step of the default co-simulation (0.5 ms). At 2.5e-4 s, with the saturated
+#: torque, 2.4e-8 rad/s. Harsher inputs
 #: (0.3 V step, 0.2 sin(10t) V, from theta2 = 135 deg and Table V.6's equilibrium, 2 s) stay below
 #: 4e-8 rad/s (linear) and 1.4e-7 rad/s (saturated). The stiffest mode of the arm on its stepper
 #: springs is 111 rad/s (theta2 = 0); RK4 is stable up to ~ 2.8 / 111 = 25 ms. Cost: ~3.5 us for an
 #: ``advance`` call of one substep, ~2.5 us per substep in longer calls (~0.5 us more saturated).
-DEFAULT_MAX_SUBSTEP = 2.5e-4
+DEFAULT_MAX_SUBSTEP = 5e-4
 
 #: With ``torque_model="saturated"``, a substep in which the torque crosses a kink of the plateau
 #: characteristic is redone as this many substeps.
