@@ -202,8 +202,13 @@ def simulate_closed_loop(
     progress=None,
     initial_step=None,
     growth=2.0,
+    commands_at="end",
 ):
     """Co-simulate a :func:`closed_loop_description` with a command signal v(t) [rad].
+
+    The command is known in advance, so by default the controller holds v(t + h) over each step
+    (``commands_at="end"``, see :meth:`cosim.master.Master.simulate`); ``"start"`` is the sampled
+    scheme of FMPy's container and Ecos. Constant commands give the same result either way.
 
     Returns
     -------
@@ -219,7 +224,7 @@ def simulate_closed_loop(
         breakpoints = tuple(getattr(command, "breakpoints", ()) or ())
         return master.simulate(
             stop_time, comm_step, output_interval, commands, _RECORD, writer=writer, progress=progress,
-            initial_step=initial_step, growth=growth, breakpoints=breakpoints,
+            initial_step=initial_step, growth=growth, breakpoints=breakpoints, commands_at=commands_at,
         )
     finally:
         master.free()

@@ -327,6 +327,7 @@ class Master:
         initial_step=None,
         growth=2.0,
         breakpoints=(),
+        commands_at="start",
     ):
         """Run the coupled system and return the recorded variables.
 
@@ -352,6 +353,11 @@ class Master:
             time where the commands jump, on the grid of ``step_size``) the communication steps
             grow geometrically from ``initial_step`` by ``growth`` until they reach ``step_size``,
             then one filler step re-aligns them with the grid. ``initial_step=None``: fixed steps.
+        commands_at : {"start", "end"}
+            Which value of the external inputs an FMU holds over a step [t, t + h]: ``"start"``
+            v(t), as any FMI master that samples its inputs (FMPy's container, Ecos); ``"end"``
+            v(t + h), for commands known in advance: the compensator's output at t + h then uses
+            v(t + h), as in the continuous loop (v enters u = G v + ... without dynamics).
 
         Returns
         -------
@@ -390,8 +396,10 @@ class Master:
             self.instantiate()
         self._prepare_exchange()
         # The commands for every communication point at once: one vectorised call, not one per step.
-        ends = np.array([end for _, _, end in schedule])
-        table = {name: np.broadcast_to(np.asarray(values, dtype=float), ends.shape) for name, values in commands(ends).items()}
+        if commands_at not in ("start", "end"):
+            raise ValueError(f"commands_at must be 'start' or 'end'; got {commands_at!r}")
+        points = np.array([entry[2 if commands_at == "end" else 0] for entry in schedule])
+        table = {name: np.broadcast_to(np.asarray(values, dtype=float), points.shape) for name, values in commands(points).items()}
         for name, values in table.items():
             if name not in self._external:
                 raise UnknownVariableError(f"command {name!r} drives no input; inputs: {sorted(self._external)}")
@@ -417,22 +425,17 @@ class Master:
         next_output = start_time + output_interval
         tolerance = 1e-9 * step_size
         for k, (time, step, end) in enumerate(schedule):
-            for do_step, component, unit in steppers:
-                if do_step(component, time, step, 1) > FMI2_WARNING:
-                    unit.do_step(time, step)  # repeats the call to raise with the FMU's status and name
-            for get_real, component, references, count, values, source, targets in exchanges:
-                if get_real(component, references, count, values) > FMI2_WARNING:
-                    source.get_reals(references, values)
-                for set_real, target_component, target_references, target_count, target_values, indices, target in targets:
-                    for j, index in enumerate(indices):
-                        target_values[j] = values[index]
-                    if set_real(target_component, target_references, target_count, target_values) > FMI2_WARNING:
-                        target.set_reals(target_references, target_values)
+            # External inputs for this step: v(t) or, known in advance, v(t + h) (see commands_at).
             for set_real, component, references, count, values, columns, unit in external:
                 for j, column in enumerate(columns):
                     values[j] = column[k]
                 if set_real(component, references, count, values) > FMI2_WARNING:
                     unit.set_reals(references, values)
+            for do_step, component, unit in steppers:
+                if do_step(component, time, step, 1) > FMI2_WARNING:
+                    unit.do_step(time, step)  # repeats the call to raise with the FMU's status and name
+            # Record before anything is set: an output read after an input was set would reflect
+            # the new input (direct feedthrough), and the controller's K(s)u path uses the u read.
             if end >= next_output - tolerance or end >= stop_time - tolerance:
                 row = self._record(end, recorders)
                 rows.append(row)
@@ -441,6 +444,16 @@ class Master:
                     writer(row)
                 if progress is not None and len(rows) % 50 == 0:
                     progress(end)
+            # Jacobi: every output is read before any input is set (no get after a set).
+            for get_real, component, references, count, values, source, targets in exchanges:
+                if get_real(component, references, count, values) > FMI2_WARNING:
+                    source.get_reals(references, values)
+            for get_real, component, references, count, values, source, targets in exchanges:
+                for set_real, target_component, target_references, target_count, target_values, indices, target in targets:
+                    for j, index in enumerate(indices):
+                        target_values[j] = values[index]
+                    if set_real(target_component, target_references, target_count, target_values) > FMI2_WARNING:
+                        target.set_reals(target_references, target_values)
         self.terminate()
         dtype = [("time", np.float64)] + [(name, np.float64) for name in names]
         return np.array(rows, dtype=dtype)

@@ -53,6 +53,19 @@ def test_default_coupling_stays_near_the_monolithic_loop(fmu_paths, plant, step_
     assert deviation_deg(result, reference) < bound_deg
 
 
+def test_ramp_command_follows_the_monolithic_loop(fmu_paths):
+    """A command that changes every step (Fig. V.15's ramp): the compensator's output at t + h must
+    use v(t + h), and reading outputs after setting inputs would corrupt its K(s)u path."""
+    from cosim.signals import RampCommand
+
+    theta0 = (0.0, 0.0)
+    command = RampCommand(theta0, (math.radians(50.0),) * 2, 0.625)
+    system = closed_loop_description(fmu_paths["PlanarArm"], fmu_paths["PolePlacementController"], theta0)
+    result = simulate_closed_loop(system, command, 3.0, output_interval=1e-3, initial_step=1e-5)
+    reference = simulate_reference(theta0, command, 3.0, 1e-3, plant="nonlinear")
+    assert deviation_deg(result, reference) < 1e-3
+
+
 def test_third_party_plant_that_holds_its_inputs(fmu_paths, third_party_plant):
     theta0 = (0.0, 0.0)
     command = StepCommand(theta0, (math.radians(10.0),) * 2)
