@@ -177,42 +177,47 @@ def run_case(case, fmu_dir, runs_dir):
     return {"name": case.name, "cosim": cosim, "reference": reference, "wall": wall}
 
 
-def _coupling_study(runs_dir, fmu_dir):
-    """Max deviation from the monolithic loop against the communication step (10 deg step, linear arm)."""
-    from .experiments import closed_loop_description, coupling_setting, simulate_closed_loop
+COUPLING_SCHEMES = (
+    ("held inputs (FMI default)", (0, 0, 0), False),
+    ("linear extrapolation", (1, 1, 1), False),
+    ("quadratic extrapolation", (2, 2, 2), False),
+    ("quadratic + refined start (default)", (2, 2, 2), True),
+)
+COUPLING_STEPS = (1e-4, 2.5e-4, 5e-4, 1e-3)
+
+
+def coupling_study(scheme, fmu_dir):
+    """Max deviation [deg] from the monolithic loop against the communication step for one scheme
+    (10 deg step of both joints, linear arm, 6 s); ``inf`` where the coupled loop diverges."""
     from .coupling import CouplingSetting
+    from .experiments import closed_loop_description, simulate_closed_loop
     from .master import CoSimulationError
     from .reference import simulate_reference
     from .signals import StepCommand
     from controller_fmu import manipulator_design
 
+    name, orders, refine = scheme
     theta0 = (0.0, 0.0)
     command = StepCommand(theta0, (math.radians(10.0), math.radians(10.0)))
     stop = 6.0
-    reference = simulate_reference(theta0, command, stop, OUTPUT_INTERVAL, plant="linear", design=manipulator_design(0.0))
-    schemes = (
-        ("held inputs (FMI default)", CouplingSetting(0, 0, 0), False),
-        ("linear extrapolation", CouplingSetting(1, 1, 1), False),
-        ("quadratic extrapolation", CouplingSetting(2, 2, 2), False),
-        ("quadratic + refined start (default)", CouplingSetting(2, 2, 2), True),
-    )
-    rows = []
+    reference = simulate_reference(theta0, command, stop, 1e-2, plant="linear", design=manipulator_design(0.0))
     fmu_dir = Path(fmu_dir)
-    for name, setting, refine in schemes:
-        for h in (1e-4, 2.5e-4, 5e-4, 1e-3):
-            system = closed_loop_description(
-                fmu_dir / "PlanarArmLinear.fmu", fmu_dir / "PolePlacementController.fmu", theta0, setting=setting
-            )
-            try:
-                result = simulate_closed_loop(system, command, stop, comm_step=h, output_interval=OUTPUT_INTERVAL,
-                                              initial_step=min(1e-5, h) if refine else None)
-                error = math.degrees(max(np.max(np.abs(result["theta1"] - reference["theta1"])),
-                                         np.max(np.abs(result["theta2"] - reference["theta2"]))))
-                if not math.isfinite(error) or error > 90:
-                    error = math.inf
-            except CoSimulationError:  # a diverging run ends in a non-finite value or an FMU error
+    rows = []
+    for h in COUPLING_STEPS:
+        system = closed_loop_description(
+            fmu_dir / "PlanarArmLinear.fmu", fmu_dir / "PolePlacementController.fmu", theta0,
+            setting=CouplingSetting(*orders),
+        )
+        try:
+            result = simulate_closed_loop(system, command, stop, comm_step=h, output_interval=1e-2,
+                                          initial_step=min(1e-5, h) if refine else None)
+            error = math.degrees(max(np.max(np.abs(result["theta1"] - reference["theta1"])),
+                                     np.max(np.abs(result["theta2"] - reference["theta2"]))))
+            if not math.isfinite(error) or error > 90:
                 error = math.inf
-            rows.append((name, h, error))
+        except CoSimulationError:  # a diverging run ends in a non-finite value or an FMU error
+            error = math.inf
+        rows.append((name, h, error))
     return rows
 
 
@@ -231,14 +236,16 @@ def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
     started = time.perf_counter()
     build_fmus(fmu_dir)
     cases = chapter_v_cases(quick)
+    # longest first, so that two processes finish together
+    cases = sorted(cases, key=lambda case: -case.stop_time * (2 if case.plant == "nonlinear" else 1))
     tasks = [dask.delayed(run_case)(case, fmu_dir, runs_dir) for case in cases]
-    if not quick:
-        tasks.append(dask.delayed(_coupling_study)(runs_dir, fmu_dir))
+    schemes = () if quick else COUPLING_SCHEMES
+    tasks += [dask.delayed(coupling_study)(scheme, fmu_dir) for scheme in schemes]
     print(f"running {len(tasks)} tasks on {workers} processes ...")
-    with ProgressBar():
+    with ProgressBar(dt=1.0):
         outcomes = dask.compute(*tasks, scheduler="processes", num_workers=workers)
-    coupling_rows = outcomes[-1] if not quick else None
-    results = {outcome["name"]: outcome for outcome in (outcomes[:-1] if not quick else outcomes)}
+    coupling_rows = [row for rows in outcomes[len(cases):] for row in rows] or None
+    results = {outcome["name"]: outcome for outcome in outcomes[: len(cases)]}
     elapsed = time.perf_counter() - started
     write_report(out_dir, cases, results, coupling_rows, elapsed, workers)
     print(f"wrote {out_dir / 'report.md'} and {out_dir / 'table_V8.csv'} in {elapsed:.1f} s")
