@@ -38,8 +38,20 @@ def _fmus(directory):
 
 
 def _command_signal(arguments, theta0):
-    from .signals import RampCommand, StepCommand
+    from .signals import RampCommand, StepCommand, StraightLineCommand, TabulatedCommand
 
+    given = [name for name, value in (("--step", arguments.step), ("--line", arguments.line),
+                                      ("--command-file", arguments.command_file)) if value is not None]
+    if len(given) != 1:
+        raise ValueError(f"give exactly one of --step, --line, --command-file; got {', '.join(given) or 'none'}")
+    if arguments.command_file is not None:
+        return TabulatedCommand.from_csv(arguments.command_file)
+    if arguments.line is not None:
+        if not arguments.line > 0:
+            raise ValueError(f"--line must be a duration > 0 s; got {arguments.line}")
+        from plant_fmu.kinematics import THESIS_LINE
+
+        return StraightLineCommand(theta0, THESIS_LINE[1], arguments.line)
     delta1 = math.radians(arguments.step)
     delta2 = math.radians(arguments.step if arguments.step2 is None else arguments.step2)
     if arguments.ramp is not None:
@@ -132,8 +144,7 @@ def _command_simulate(arguments):
                 result,
                 arguments.plot,
                 f"theta10 = {arguments.theta1:g} deg, theta20 = {arguments.theta2:g} deg, "
-                f"dv = {arguments.step:g}/{arguments.step if arguments.step2 is None else arguments.step2:g} deg "
-                f"({arguments.plant} plant)",
+                f"{_describe(arguments)} ({arguments.plant} plant)",
                 command=(times, values[0], values[1]),
                 labels=("linear model", "nonlinear model" if arguments.plant == "nonlinear" else str(arguments.plant)),
             )
@@ -144,6 +155,14 @@ def _command_simulate(arguments):
         f"max |tau| = {max(np.max(np.abs(result['tau1'])), np.max(np.abs(result['tau2']))):.3f} N.m"
     )
     return 0
+
+
+def _describe(arguments):
+    if arguments.step is not None:
+        return f"dv = {arguments.step:g}/{arguments.step if arguments.step2 is None else arguments.step2:g} deg"
+    if arguments.line is not None:
+        return f"straight line in {arguments.line:g} s"
+    return f"command file {arguments.command_file}"
 
 
 def _output_interval(requested, comm_step):
@@ -169,7 +188,11 @@ def register(commands, finite_float):
     simulate = commands.add_parser("simulate", help="co-simulate the loop for a step or ramp command")
     simulate.add_argument("--theta1", type=finite_float("--theta1"), default=0.0, help="theta10 [deg]")
     simulate.add_argument("--theta2", type=finite_float("--theta2"), default=0.0, help="theta20 [deg]")
-    simulate.add_argument("--step", type=finite_float("--step"), required=True, help="command step dv1 [deg] (and dv2 unless --step2)")
+    simulate.add_argument("--step", type=finite_float("--step"), help="command step dv1 [deg] (and dv2 unless --step2)")
+    simulate.add_argument("--line", type=finite_float("--line"),
+                          help="instead: the tip along the thesis' straight line to x = 0.70 m in this many seconds "
+                               "(start at --theta1 133.95 --theta2 32.61 for Figs. V.16-V.17)")
+    simulate.add_argument("--command-file", help="instead: a CSV with columns time [s], v1, v2 [rad]")
     simulate.add_argument("--step2", type=finite_float("--step2"), help="command step dv2 of joint 2 [deg]")
     simulate.add_argument("--ramp", type=finite_float("--ramp"), help="reach the step by a ramp of this duration [s]")
     simulate.add_argument("--plant", default="nonlinear", help="nonlinear, linear, or the path of a plant FMU")
