@@ -110,7 +110,7 @@ def polynomial_hold_discretization(A, B, h, order):
 
     >>> Phi, (G0, G1) = polynomial_hold_discretization([[-1.0]], [[1.0]], 0.5, 1)
     >>> bool(np.isclose(Phi[0, 0], np.exp(-0.5))), bool(np.isclose(G0[0, 0], 1 - np.exp(-0.5)))
-    True True
+    (True, True)
     >>> bool(np.isclose(G1[0, 0], np.exp(-0.5) - 1 + 0.5))  # (e^(ah) - 1 - ah) / a^2, a = -1
     True
     """

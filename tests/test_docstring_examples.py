@@ -1,0 +1,31 @@
+"""The examples in the docstrings of the math and master modules run and give what they show."""
+import doctest
+import importlib
+
+import pytest
+
+MODULES = [
+    "controller_fmu.polynomial_matrix",
+    "controller_fmu.companion_form",
+    "controller_fmu.structure_theorem",
+    "controller_fmu.eliminant_matrix",
+    "controller_fmu.poles",
+    "controller_fmu.design",
+    "controller_fmu.manipulator",
+    "controller_fmu.discretization",
+    "plant_fmu.parameters",
+    "plant_fmu.dynamics",
+    "plant_fmu.linearization",
+    "plant_fmu.kinematics",
+    "cosim.master",
+    "cosim.coupling",
+    "cosim.signals",
+    "cosim.metrics",
+]
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name):
+    module = importlib.import_module(name)
+    failures, tried = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert failures == 0
