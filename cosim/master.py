@@ -422,6 +422,7 @@ class Master:
                  [(t._set_real, t.slave.component, tr, len(tr), tv, indices, t) for t, indices, tr, tv in targets])
             )
         external = self._external_groups(table)
+        outputs_done = 1
         next_output = start_time + output_interval
         tolerance = 1e-9 * step_size
         for k, (time, step, end) in enumerate(schedule):
@@ -439,7 +440,8 @@ class Master:
             if end >= next_output - tolerance or end >= stop_time - tolerance:
                 row = self._record(end, recorders)
                 rows.append(row)
-                next_output += output_interval
+                outputs_done += 1
+                next_output = start_time + outputs_done * output_interval  # no accumulated rounding
                 if writer is not None:
                     writer(row)
                 if progress is not None and len(rows) % 50 == 0:

@@ -167,6 +167,7 @@ class PolePlacementController(fmi.CosimSlave):
         self._u_hist = fmi.InputHistory(2, 0)
         self._y_hist = fmi.InputHistory(2, 0)
         self._u_read = [None, None]
+        self._stepped = False  # whether a doStep has happened since initialisation (see on_read)
         self._y_ext = None
         self._rows = fmi.StepMapCache(self._step_rows)
         self.design = None
@@ -228,6 +229,7 @@ class PolePlacementController(fmi.CosimSlave):
     # -------------------------------------------------------------- state and outputs
     def reset_state(self):
         # _u_read is kept: a u read in initialization mode is what the plant starts with
+        self._stepped = False
         self._x = [0.0] * 4
         self._u_hist.clear()
         self._y_hist.clear()
@@ -248,12 +250,18 @@ class PolePlacementController(fmi.CosimSlave):
         val[vu2] = sum(map(mul, r2, z))
 
     def on_read(self, vrs, values):
+        # After a doStep, the FIRST u a master reads is the one it passes to the plant (Jacobi: all
+        # gets, then all sets); engines such as Ecos read u once more after setting y, a u the plant
+        # never receives, which the K(s)u path must not follow. During initialisation a master may
+        # iterate the exchange (Ecos repeats it once per component): there the LAST read counts.
         vu1, vu2 = self._vr_u
+        read = self._u_read
+        first_only = self._stepped
         for vr, value in zip(vrs, values):
-            if vr == vu1:
-                self._u_read[0] = value
-            elif vr == vu2:
-                self._u_read[1] = value
+            if vr == vu1 and not (first_only and read[0] is not None):
+                read[0] = value
+            elif vr == vu2 and not (first_only and read[1] is not None):
+                read[1] = value
 
     def step(self, t, h):
         val = self._val
@@ -277,6 +285,7 @@ class PolePlacementController(fmi.CosimSlave):
         self._x = [sum(map(mul, r0, z)), sum(map(mul, r1, z)), sum(map(mul, r2, z)), sum(map(mul, r3, z))]
         self._y_ext = y_ext
         self._u_read = [None, None]
+        self._stepped = True
 
     def hidden_state(self):
         return {
@@ -284,6 +293,7 @@ class PolePlacementController(fmi.CosimSlave):
             "u_history": self._u_hist.to_json(),
             "y_history": self._y_hist.to_json(),
             "u_read": list(self._u_read),
+            "stepped": self._stepped,
             "y_ext": None if self._y_ext is None else list(self._y_ext),
         }
 
@@ -292,4 +302,5 @@ class PolePlacementController(fmi.CosimSlave):
         self._u_hist.restore(data["u_history"])
         self._y_hist.restore(data["y_history"])
         self._u_read = [None if v is None else float(v) for v in data["u_read"]]
+        self._stepped = bool(data.get("stepped", True))
         self._y_ext = None if data["y_ext"] is None else [float(v) for v in data["y_ext"]]

@@ -101,9 +101,33 @@ def test_output_follows_inputs_set_since_the_last_step(new_instance):
     np.testing.assert_allclose(u1, ref.output(V, (EQ[0] + 0.01, EQ[1])), rtol=1e-12)
     assert u1 != u0
     c.step(0.0, h)
-    ref.advance(np.asarray(u1), (EQ[0] + 0.01, EQ[1]))  # the u it output last at t
+    # before the first doStep (initialisation: a master may iterate the exchange) the last u read
+    # is the one the plant starts with
+    ref.advance(np.asarray(u1), (EQ[0] + 0.01, EQ[1]))
     # held y (order 0): the output at t + h uses y(t)
     np.testing.assert_allclose(c.get_reals(["u1", "u2"]), ref.output(V, (EQ[0] + 0.01, EQ[1])), rtol=1e-8, atol=1e-12)
+
+
+def test_after_a_step_the_first_u_read_feeds_the_u_path(new_instance):
+    """A Jacobi master passes on the first u it reads after doStep; Ecos then sets y and reads u
+    again. That second value never reaches the plant, so the K(s)u path must ignore it."""
+    h = 1e-3
+    runs = []
+    for reread in (False, True):
+        ref = Reference(EQ[1], h)
+        c = _controller(new_instance, v1=V[0], v2=V[1], y1=EQ[0], y2=EQ[1])
+        u = c.get_reals(["u1", "u2"])
+        c.step(0.0, h)
+        ref.advance(np.asarray(u), EQ)
+        first = c.get_reals(["u1", "u2"])  # the u the plant receives
+        c.set(y1=EQ[0] + 0.02)
+        if reread:
+            assert c.get_reals(["u1", "u2"]) != first  # reflects the new y, but is not passed on
+        c.step(h, h)
+        ref.advance(np.asarray(first), (EQ[0] + 0.02, EQ[1]))
+        runs.append(c.get_reals(["u1", "u2"]))
+        np.testing.assert_allclose(runs[-1], ref.output(V, (EQ[0] + 0.02, EQ[1])), rtol=1e-8, atol=1e-12)
+    assert runs[0] == runs[1]
 
 
 def test_jacobi_with_linear_extrapolation(new_instance):
