@@ -40,6 +40,8 @@ __all__ = [
 #: (benchmarks/bench_coupling.py).
 DEFAULT_COMM_STEP = 5e-4
 DEFAULT_EXTRAPOLATION_ORDER = 2
+#: Fixed communication step of ClosedLoop.fmu and ClosedLoop.ssp [s].
+CLOSED_LOOP_STEP = 2.5e-4
 #: Fraction of the predicted stability limit above which a communication step is refused.
 STABILITY_MARGIN = 0.9
 
@@ -271,4 +273,6 @@ def build_closed_loop_exports(out_dir, paths):
         return {}
     if not hasattr(export, "build_closed_loop_exports"):
         return {}
-    return export.build_closed_loop_exports(out_dir, paths)
+    # fixed steps in the container and in Ecos (no start refinement): 0.25 ms keeps a 10 deg step
+    # within ~3e-4 deg of the continuous loop (the report's coupling-error table)
+    return export.build_closed_loop_exports(out_dir, paths, step_size=CLOSED_LOOP_STEP)
