@@ -4,7 +4,9 @@ import json
 import math
 from pathlib import Path
 
+import dask
 import numpy as np
+from dask import delayed
 
 from controller_fmu import manipulator_design
 
@@ -124,6 +126,7 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
     out_dir = Path(out_dir)
     figures = out_dir / "figures"
     figures.mkdir(exist_ok=True)
+    jobs = []  # figures, drawn in parallel at the end
     lines = [
         "# Chapter V reproduced",
         "",
@@ -185,10 +188,10 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
             f"{abs(ours['max_err_deg']):.3f} ({printed['max_err']}) | {abs(ref_err):.3f} | {100 * relative:.3f} % | "
             f"{ours['slip']} ({printed['slip']}) | {figure} |"
         )
-        four_panel_figure(
+        jobs.append(delayed(four_panel_figure)(
             linear["cosim"], nonlinear["cosim"], figures / f"Figure_{figure}.png",
             f"Figure {figure}: {dv} deg step to both joints around theta10 = {theta1} deg, theta20 = {theta2} deg",
-        )
+        ))
     with open(out_dir / "table_V8.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=["theta10", "theta20", "dv", "lin_po", "lin_st", "nl_po", "nl_st", "max_err", "slip"])
         writer.writeheader()
@@ -199,7 +202,7 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
         f"2 % of the monolithic reference in {err_within} of {counted} rows.",
         "",
     ]
-    _other_figures(lines, results, figures)
+    _other_figures(lines, results, figures, jobs)
     if coupling_rows:
         lines += [
             "## Coupling error against the communication step",
@@ -214,7 +217,7 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
         for scheme in dict.fromkeys(r[0] for r in coupling_rows):
             values = {h: e for s, h, e in coupling_rows if s == scheme}
             lines.append(f"| {scheme} | " + " | ".join(f"{values[h]:.2e}" if math.isfinite(values[h]) else "diverges" for h in steps) + " |")
-        coupling_error_figure(coupling_rows, figures / "coupling_error.png", "Jacobi coupling error, 10 deg step, linear arm")
+        jobs.append(delayed(coupling_error_figure)(coupling_rows, figures / "coupling_error.png", "Jacobi coupling error, 10 deg step, linear arm"))
         lines += ["", "![coupling error](figures/coupling_error.png)", ""]
     walls = [(name, r["wall"], next(c for c in cases if c.name == name).stop_time) for name, r in results.items() if r.get("wall")]
     if walls:
@@ -227,9 +230,10 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
             "",
         ]
     (out_dir / "report.md").write_text("\n".join(lines) + "\n")
+    dask.compute(*jobs, scheduler="processes" if workers > 1 else "sync", num_workers=workers)
 
 
-def _other_figures(lines, results, figures):
+def _other_figures(lines, results, figures, jobs):
     data = json.loads((thesis_data_directory() / "thesis_figures.json").read_text())
     lines += ["## Figures V.15-V.20 and the numbers the text quotes", "", "| quantity | thesis | ours (co-sim) | ours (monolithic) |", "| --- | --- | --- | --- |"]
 
@@ -241,20 +245,20 @@ def _other_figures(lines, results, figures):
         ours = max_electrical_angle(nonlinear["cosim"])
         reference = max_electrical_angle(nonlinear["reference"])
         lines.append(f"| Fig. V.15 ramp (0.625 s, 50 deg): max stepper torque angle [deg(el)] | {data['fig_V15_max_stepper_angle']['value']} | {ours:.1f} | {reference:.1f} |")
-        four_panel_figure(linear["cosim"], nonlinear["cosim"], figures / "Figure_V.15.png", "Figure V.15: ramp command (50 deg in 0.625 s) to both joints")
+        jobs.append(delayed(four_panel_figure)(linear["cosim"], nonlinear["cosim"], figures / "Figure_V.15.png", "Figure V.15: ramp command (50 deg in 0.625 s) to both joints"))
     for stem, key, figure in (("V18_joint1", "fig_V18_joint1_only_max_error", "V.18"), ("V19_joint2", "fig_V19_joint2_only_max_error", "V.19")):
         linear, nonlinear = pair(stem)
         if linear and nonlinear:
             ours = max_error(linear["cosim"], nonlinear["cosim"]).value_deg
             reference = max_error(linear["reference"], nonlinear["reference"]).value_deg
             lines.append(f"| Fig. {figure}: max error, 50 deg step of joint {stem[-1]} only [deg] | {data[key]['value']} | {ours:.3f} | {reference:.3f} |")
-            four_panel_figure(linear["cosim"], nonlinear["cosim"], figures / f"Figure_{figure}.png", f"Figure {figure}: 50 deg step of joint {stem[-1]} only")
+            jobs.append(delayed(four_panel_figure)(linear["cosim"], nonlinear["cosim"], figures / f"Figure_{figure}.png", f"Figure {figure}: 50 deg step of joint {stem[-1]} only"))
     linear, nonlinear = pair("V20_shifted")
     if linear and nonlinear:
         ours = max_error(linear["cosim"], nonlinear["cosim"]).value_deg
         reference = max_error(linear["reference"], nonlinear["reference"]).value_deg
         lines.append(f"| Fig. V.20 (poles -90, -80): max error of the 10 deg step [deg] | (not printed) | {ours:.3f} | {reference:.3f} |")
-        four_panel_figure(linear["cosim"], nonlinear["cosim"], figures / "Figure_V.20.png", "Figure V.20: 10 deg step, real poles shifted to -90, -80")
+        jobs.append(delayed(four_panel_figure)(linear["cosim"], nonlinear["cosim"], figures / "Figure_V.20.png", "Figure V.20: 10 deg step, real poles shifted to -90, -80"))
     from plant_fmu.kinematics import THESIS_LINE
 
     for duration, figure in ((20, "V.16"), (60, "V.17")):
@@ -263,6 +267,6 @@ def _other_figures(lines, results, figures):
             deviation = np.max(np.abs(nonlinear["cosim"]["y_tip"] - THESIS_LINE[0][1]))
             lines.append(f"| Fig. {figure}: straight line in {duration} s, max deviation of the tip from y = 0.40 m [cm] | (plotted) | {100 * deviation:.2f} | - |")
             line = np.array(THESIS_LINE).T
-            trajectory_figure(nonlinear["cosim"], linear["cosim"], line, figures / f"Figure_{figure}.png",
-                              f"Figure {figure}: straight line from x = -70 cm to 70 cm in {duration} s")
+            jobs.append(delayed(trajectory_figure)(nonlinear["cosim"], linear["cosim"], line, figures / f"Figure_{figure}.png",
+                              f"Figure {figure}: straight line from x = -70 cm to 70 cm in {duration} s"))
     lines.append("")

@@ -248,5 +248,8 @@ def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
     results = {outcome["name"]: outcome for outcome in outcomes[: len(cases)]}
     elapsed = time.perf_counter() - started
     write_report(out_dir, cases, results, coupling_rows, elapsed, workers)
-    print(f"wrote {out_dir / 'report.md'} and {out_dir / 'table_V8.csv'} in {elapsed:.1f} s")
+    print(
+        f"wrote {out_dir / 'report.md'}, {out_dir / 'table_V8.csv'} and {out_dir / 'figures'}: "
+        f"simulations {elapsed:.1f} s, in all {time.perf_counter() - started:.1f} s"
+    )
     return 0
