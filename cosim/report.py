@@ -196,12 +196,16 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
         writer = csv.DictWriter(handle, fieldnames=["theta10", "theta20", "dv", "lin_po", "lin_st", "nl_po", "nl_st", "max_err", "slip"])
         writer.writeheader()
         writer.writerows(table_rows)
+    within_10 = [r for r in table_rows if abs(r["max_err"] - float(thesis[(r["theta10"], r["theta20"], r["dv"])]["max_err"]))
+                 <= 0.1 * float(thesis[(r["theta10"], r["theta20"], r["dv"])]["max_err"])]
     lines += [
         "",
         f"Slip column equal to the thesis' in {slip_matches} of {counted} rows; max. error of the co-simulation within",
-        f"2 % of the monolithic reference in {err_within} of {counted} rows.",
+        f"2 % of the monolithic reference in {err_within} of {counted} rows; within 10 % of the thesis' max. error in",
+        f"{len(within_10)} of {counted} rows.",
         "",
     ]
+    v8_summary = {"rows": counted, "slip": slip_matches, "within_10": len(within_10)}
     _other_figures(lines, results, figures, jobs)
     if coupling_rows:
         lines += [
@@ -219,6 +223,7 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
             lines.append(f"| {scheme} | " + " | ".join(f"{values[h]:.2e}" if math.isfinite(values[h]) else "diverges" for h in steps) + " |")
         jobs.append(delayed(coupling_error_figure)(coupling_rows, figures / "coupling_error.png", "Jacobi coupling error, 10 deg step, linear arm"))
         lines += ["", "![coupling error](figures/coupling_error.png)", ""]
+    _discussion(lines, v8_summary)
     walls = [(name, r["wall"], next(c for c in cases if c.name == name).stop_time) for name, r in results.items() if r.get("wall")]
     if walls:
         per_second = [w / stop for _, w, stop in walls]
@@ -231,6 +236,43 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
         ]
     (out_dir / "report.md").write_text("\n".join(lines) + "\n")
     dask.compute(*jobs, scheduler="processes" if workers > 1 else "sync", num_workers=workers)
+
+
+def _discussion(lines, v8):
+    """Where we agree with the thesis, and where and why not."""
+    lines += [
+        "## Where we agree with the thesis, and where not",
+        "",
+        "*Agreement.* The design reproduces Tables V.1-V.7 (0.1-0.3 % typical; the exceptions above are",
+        "cancellation in the thesis' own sums), once Tables V.2-V.5 are read as computed with kv = 0.684",
+        f"instead of Table II.1's 34.2. Table V.8's slip column matches in {v8['slip']} of {v8['rows']} rows and its",
+        f"maximum linear/nonlinear error within 10 % in {v8['within_10']} of {v8['rows']}; Fig. V.19's -3.3 deg and",
+        "Fig. V.15's 43.2 deg(el) come out as -3.32 deg and 43.7 deg(el). The co-simulation of the FMUs and the",
+        "monolithic loop give the same table to a few 1e-5 relative: the differences below are the thesis',",
+        "not the coupling's.",
+        "",
+        "*Differences.* (1) Row 0/30/10 of Table V.8 prints a max. error of .08 deg; both our loops give 0.34",
+        "deg, in line with the neighbouring rows (0/0/10: 0.11, 0/90/10: 0.37): probably a misprint. (2) The",
+        "thesis does not define settling time. With a band of 0.5 % of the step (our choice) the linear loop",
+        "settles in 2.31 s against the printed 2.5 s; a 2 % band gives 1.81 s, 0.3 % gives 2.49 s, and no band",
+        "fits the linear and the nonlinear columns at once; at theta20 = 135 deg our nonlinear loop settles",
+        "3-4 s later than printed. (3) The linear loop overshoots by 0.001-0.004 deg (the complex pole pairs",
+        "-3.2 +- 0.2j, -3 +- 1j), printed as 0. (4) At theta20 = 135 deg our nonlinear overshoots are about half",
+        "the printed ones. (5) Fig. V.18's 0.003 deg (joint 1 alone): with theta2 held at 0 the arm's equations",
+        "for joint 1 are exactly linear, and both our loops give ~1e-9 deg; the thesis' value looks like its",
+        "integrator's tolerance. (6) The straight line: the text says both v1 and v2 change by more than",
+        "130 deg; theta1 does (137 deg), the relative elbow angle theta2 changes by 90.5 deg (the absolute",
+        "angle of link 2, theta1 + theta2, by more than 130 deg).",
+        "",
+        "*Findings beyond the thesis.* The compensator is unstable on its own (a pole at +9.3 1/s for the",
+        "Table V.1 design): the loop is stable only because the K(s)u path sees the u that drives the plant.",
+        "Sampled and held, as in a digital controller or a plain FMI coupling, the loop diverges above",
+        "h = 0.47 ms (cosim.coupling, confirmed by the coupling table above); with the real poles at -90/-80",
+        "(Table V.7) it diverges above 22 us. Input extrapolation inside the FMUs makes FMI coupling work:",
+        "quadratic extrapolation is stable to 0.60 ms and, with the start of each transient refined, stays",
+        "within 2.5e-4 deg of the continuous loop at 0.5 ms.",
+        "",
+    ]
 
 
 def _other_figures(lines, results, figures, jobs):
