@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from cosim.build import build_fmus
-from cosim.experiments import DEFAULT_COMM_STEP, closed_loop_description, simulate_closed_loop
+from cosim.experiments import DEFAULT_COMM_STEP, closed_loop_description
 from cosim.master import Master
 from cosim.reference import simulate_reference
 from cosim.signals import StepCommand

@@ -141,12 +141,17 @@ def build_parser():
 
 def main(argv=None):
     """Entry point of ``armcosim``; returns the exit status."""
+    from .master import CoSimulationError
+
     parser = build_parser()
     arguments = parser.parse_args(argv)
     try:
         return arguments.handler(arguments)
-    except ValueError as error:
-        # Every bad-input error of the project is a ValueError subclass with a readable message.
+    except BrokenPipeError:  # output piped into head & co.
+        return 0
+    except (ValueError, CoSimulationError, OSError) as error:
+        # Bad input is a ValueError subclass with a readable message; a failing FMU call or a
+        # diverging loop a CoSimulationError; a missing file an OSError.
         message = str(error).splitlines()[0] if str(error) else type(error).__name__
         print(f"armcosim {arguments.command}: error: {message}", file=sys.stderr)
         return 2

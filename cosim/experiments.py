@@ -7,9 +7,7 @@ does not offer our extrapolation (any third-party FMU) holds its inputs; then th
 held u on its K(s)u path and extrapolates y linearly.
 """
 import csv
-import math
 import warnings
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -181,17 +179,6 @@ def closed_loop_description(
         ),
         inputs={"v1": "controller.v1", "v2": "controller.v2"},
     )
-
-
-@dataclass
-class RunResult:
-    """A co-simulated run: the recorded array and how it was made."""
-
-    result: np.ndarray
-    comm_step: float
-    setting: CouplingSetting
-    stability_limit: float
-    wall_time: float
 
 
 def simulate_closed_loop(

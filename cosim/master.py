@@ -10,13 +10,12 @@ feedthrough from y is resolved once (Gauss-Seidel order: plant outputs, then con
 
 Results are numpy structured arrays with a ``time`` field, FMPy's result style.
 """
-import ctypes
 import math
 import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Mapping, Optional, Sequence, Tuple
+from typing import Mapping, Tuple
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -31,7 +30,7 @@ __all__ = [
     "Master",
 ]
 
-FMI2_OK, FMI2_WARNING = 0, 1
+FMI2_OK, FMI2_WARNING, FMI2_ERROR = 0, 1, 3
 
 
 class CoSimulationError(RuntimeError):
@@ -101,8 +100,9 @@ def _split(address):
 class _Unit:
     """One loaded FMU instance with fast raw access to its Real variables."""
 
-    def __init__(self, component, unzip_directory, logger):
+    def __init__(self, component, unzip_directory, logger, messages):
         self.name = component.name
+        self._messages = messages
         self.description = read_model_description(unzip_directory)
         self.variables = {v.name: v for v in self.description.modelVariables}
         self.slave = FMU2Slave(
@@ -128,15 +128,24 @@ class _Unit:
                 f"{self.name} has no variable {name!r}; known: {sorted(self.variables)}"
             ) from error
 
+    def _reason(self):
+        """The FMU's last logged error or warning, to say why a call failed."""
+        # our slaves log the cause as fmi2Error; pythonfmu then adds a generic fmi2Fatal line
+        mine = [(status, text) for name, status, text in self._messages if name == self.name and status >= FMI2_WARNING]
+        errors = [text for status, text in mine if status == FMI2_ERROR]
+        if errors or mine:
+            return f" ({(errors or [mine[-1][1]])[-1]})"
+        return ""
+
     def check(self, status, what):
         if status > FMI2_WARNING:
-            raise CoSimulationError(f"{self.name}: {what} returned fmi2 status {status}")
+            raise CoSimulationError(f"{self.name}: {what} returned fmi2 status {status}{self._reason()}")
 
     def do_step(self, time, step):
         status = self._do_step(self.slave.component, time, step, 1)
         if status > FMI2_WARNING:
             raise CoSimulationError(
-                f"{self.name}: fmi2DoStep(t = {time:.6g} s, h = {step:.3g} s) returned status {status}"
+                f"{self.name}: fmi2DoStep(t = {time:.6g} s, h = {step:.3g} s) returned status {status}{self._reason()}"
             )
 
     def real_accessor(self, names):
@@ -150,13 +159,13 @@ class _Unit:
     def get_reals(self, references, values):
         status = self._get_real(self.slave.component, references, len(references), values)
         if status > FMI2_WARNING:
-            raise CoSimulationError(f"{self.name}: fmi2GetReal returned status {status}")
+            raise CoSimulationError(f"{self.name}: fmi2GetReal returned status {status}{self._reason()}")
         return values
 
     def set_reals(self, references, values):
         status = self._set_real(self.slave.component, references, len(references), values)
         if status > FMI2_WARNING:
-            raise CoSimulationError(f"{self.name}: fmi2SetReal returned status {status}")
+            raise CoSimulationError(f"{self.name}: fmi2SetReal returned status {status}{self._reason()}")
 
     def set_start_value(self, name, value):
         variable = self.variable(name)
@@ -198,7 +207,7 @@ class Master:
         for component in system.components:
             target = self._directory / component.name
             unzip = extract(str(component.fmu), unzipdir=str(target))
-            self.units[component.name] = _Unit(component, unzip, self._logger)
+            self.units[component.name] = _Unit(component, unzip, self._logger, self.messages)
         self._instantiated = False
         self._check_description()
 

@@ -7,11 +7,10 @@ process has its own pythonfmu interpreter state); each writes its CSV as it goes
 (``runs/<case>.csv.partial``, renamed when complete), and a rerun loads the completed ones instead of
 simulating them again, so an interrupted reproduction resumes where it stopped.
 """
-import json
 import math
 import os
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Tuple
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from controller_fmu import eliminant_matrix, is_relatively_right_prime
-from controller_fmu.eliminant_matrix import eliminant_block, require_relatively_right_prime
+from controller_fmu.eliminant_matrix import require_relatively_right_prime
 from controller_fmu.errors import NotCoprimeError
 from controller_fmu.manipulator import manipulator_factorisation
 

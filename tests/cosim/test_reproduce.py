@@ -1,7 +1,6 @@
 """armcosim reproduce on a reduced case set: Table V.8's slip column and the co-simulation's max
 error against the monolithic loop, the report and the figures (the full run is benchmarks' job)."""
 import csv
-import math
 
 import pytest
 
