@@ -192,6 +192,7 @@ def simulate_closed_loop(
     initial_step=None,
     growth=2.0,
     commands_at="end",
+    fine_output=None,
 ):
     """Co-simulate a :func:`closed_loop_description` with a command signal v(t) [rad].
 
@@ -214,6 +215,7 @@ def simulate_closed_loop(
         return master.simulate(
             stop_time, comm_step, output_interval, commands, _RECORD, writer=writer, progress=progress,
             initial_step=initial_step, growth=growth, breakpoints=breakpoints, commands_at=commands_at,
+            fine_output=fine_output,
         )
     finally:
         master.free()

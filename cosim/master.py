@@ -337,6 +337,7 @@ class Master:
         growth=2.0,
         breakpoints=(),
         commands_at="start",
+        fine_output=None,
     ):
         """Run the coupled system and return the recorded variables.
 
@@ -362,6 +363,10 @@ class Master:
             time where the commands jump, on the grid of ``step_size``) the communication steps
             grow geometrically from ``initial_step`` by ``growth`` until they reach ``step_size``,
             then one filler step re-aligns them with the grid. ``initial_step=None``: fixed steps.
+        fine_output : (interval, duration), optional
+            Also record every ``interval`` seconds during ``duration`` after the start and after
+            each breakpoint (fast transients, e.g. the torque peak after a step), on top of
+            ``output_interval``.
         commands_at : {"start", "end"}
             Which value of the external inputs an FMU holds over a step [t, t + h]: ``"start"``
             v(t), as any FMI master that samples its inputs (FMPy's container, Ecos); ``"end"``
@@ -431,8 +436,9 @@ class Master:
                  [(t._set_real, t.slave.component, tr, len(tr), tv, indices, t) for t, indices, tr, tv in targets])
             )
         external = self._external_groups(table)
-        outputs_done = 1
-        next_output = start_time + output_interval
+        output_times = _output_times(start_time, stop_time, output_interval, breakpoints, fine_output)
+        next_index = 1
+        next_output = output_times[1] if len(output_times) > 1 else math.inf
         tolerance = 1e-9 * step_size
         for k, (time, step, end) in enumerate(schedule):
             # External inputs for this step: v(t) or, known in advance, v(t + h) (see commands_at).
@@ -449,8 +455,9 @@ class Master:
             if end >= next_output - tolerance or end >= stop_time - tolerance:
                 row = self._record(end, recorders)
                 rows.append(row)
-                outputs_done += 1
-                next_output = start_time + outputs_done * output_interval  # no accumulated rounding
+                while next_index < len(output_times) and output_times[next_index] <= end + tolerance:
+                    next_index += 1
+                next_output = output_times[next_index] if next_index < len(output_times) else math.inf
                 if writer is not None:
                     writer(row)
                 if progress is not None and len(rows) % 50 == 0:
@@ -552,6 +559,28 @@ def communication_steps(start, stop, step, initial_step=None, growth=2.0, breakp
         steps.append((grid_time, step, grid_time + step))
         k += 1
     return steps
+
+
+def _output_times(start, stop, interval, breakpoints=(), fine_output=None):
+    """Recording times: the grid ``start + k interval`` (no accumulated rounding), the stop time,
+    and a finer grid after the start and each breakpoint if ``fine_output = (interval, duration)``.
+
+    Examples
+    --------
+    >>> _output_times(0.0, 0.05, 0.02).tolist()
+    [0.0, 0.02, 0.04, 0.05]
+    >>> _output_times(0.0, 0.05, 0.02, fine_output=(0.005, 0.01)).tolist()
+    [0.0, 0.005, 0.01, 0.02, 0.04, 0.05]
+    """
+    count = int(math.floor((stop - start) / interval + 1e-9))
+    times = [start + k * interval for k in range(count + 1)] + [stop]
+    if fine_output is not None:
+        fine, duration = fine_output
+        for origin in (start, *breakpoints):
+            steps = int(math.floor(duration / fine + 1e-9))
+            times += [origin + k * fine for k in range(steps + 1) if origin + k * fine <= stop]
+    times = np.unique(np.round(np.array(times), 12))
+    return times
 
 
 def _field_names(record):

@@ -29,7 +29,11 @@ TABLE_V8_CASES = (
 #: Figure numbers of the Table V.8 rows (Figs. V.1-V.14 in order).
 TABLE_V8_FIGURES = tuple(f"V.{k}" for k in range(1, 15))
 STOP_TIME = 15.0
-OUTPUT_INTERVAL = 1e-3  # the torque peaks ~6 ms after a step: sample finely enough for slip
+OUTPUT_INTERVAL = 1e-2
+#: The torque peaks ~6 ms after a step: record every 0.5 ms for the first 0.2 s after each
+#: breakpoint, so that the slip criterion sees the peak (the reference samples at 1 ms throughout).
+FINE_OUTPUT = (5e-4, 0.2)
+REFERENCE_INTERVAL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -157,6 +161,7 @@ def run_case(case, fmu_dir, runs_dir):
             cosim = simulate_closed_loop(
                 system, command, case.stop_time, comm_step=comm_step, output_interval=OUTPUT_INTERVAL,
                 writer=writer, initial_step=min(1e-5, comm_step) if case.refine else None,
+                fine_output=(max(FINE_OUTPUT[0], comm_step), FINE_OUTPUT[1]),
             )
         finally:
             writer.close()
@@ -170,7 +175,7 @@ def run_case(case, fmu_dir, runs_dir):
             from controller_fmu import manipulator_design
 
             design = manipulator_design(theta0[1], poles=case.poles)
-            reference = simulate_reference(theta0, command, case.stop_time, OUTPUT_INTERVAL, plant=case.plant, design=design)
+            reference = simulate_reference(theta0, command, case.stop_time, REFERENCE_INTERVAL, plant=case.plant, design=design)
             write_csv(reference, reference_path.with_suffix(".partial"))
             os.replace(reference_path.with_suffix(".partial"), reference_path)
     return {"name": case.name, "cosim": cosim, "reference": reference, "wall": wall}
