@@ -173,7 +173,7 @@ def main(argv=None):
         configs = [
             ("PlanarArm", "h=0.25 ms, held u", dict(), 2.5e-4),
             ("PlanarArm", "h=0.25 ms, quadratic u", dict(input_extrapolation_order=2), 2.5e-4),
-            ("PlanarArm", "h=1 ms, held u (10 RK4 substeps)", dict(), 1e-3),
+            ("PlanarArm", "h=1 ms, held u (2 RK4 substeps)", dict(), 1e-3),
             ("PlanarArmLinear", "h=0.25 ms, held u", dict(), 2.5e-4),
             ("PlanarArmLinear", "h=0.25 ms, quadratic u", dict(input_extrapolation_order=2), 2.5e-4),
             ("PolePlacementController", "h=0.25 ms, held", dict(), 2.5e-4),
