@@ -14,25 +14,11 @@ from __future__ import annotations
 
 import armcosim_fmi_support as fmi
 from plant_fmu.kinematics import forward_kinematics
-from plant_fmu.parameters import ArmParameters
+from plant_fmu.parameters import PARAMETER_INFO, ArmParameters
 
 #: ArmParameters fields, in the order of the FMU parameters.
 ARM_FIELDS = ("m1", "m2", "I1", "I2", "lc1", "lc2", "l1", "l2", "kf", "kv", "ktau", "tau_max")
 
-_ARM_DESCRIPTIONS = {
-    "m1": ("kg", "mass of link 1 (Table II.1)"),
-    "m2": ("kg", "mass of link 2 (Table II.1)"),
-    "I1": ("kg.m2", "moment of inertia of link 1 about its centre of mass (Table II.1)"),
-    "I2": ("kg.m2", "moment of inertia of link 2 about its centre of mass (Table II.1)"),
-    "lc1": ("m", "distance from joint 1 to the centre of mass of link 1 (Table II.1)"),
-    "lc2": ("m", "distance from joint 2 to the centre of mass of link 2 (Table II.1)"),
-    "l1": ("m", "length of link 1, joint 1 to joint 2 (Table II.1)"),
-    "l2": ("m", "length of link 2, joint 2 to the tip (Table II.1)"),
-    "kf": ("N.m.s/rad", "viscous friction coefficient of each joint (Table II.1, Eq. II.2.1)"),
-    "kv": ("rad/(V.s)", "drive constant: drive angle rate per input volt, x5' = kv u1 (Fig. II.1)"),
-    "ktau": ("N.m/rad", "stepper stiffness at the joint: tau1 = ktau (x5 - theta1) (Fig. II.1)"),
-    "tau_max": ("N.m", "joint torque at the end of the stepper's linear range, 45 electrical deg (Fig. II.2)"),
-}
 
 _DEFAULTS = ArmParameters()
 
@@ -40,14 +26,14 @@ _DEFAULTS = ArmParameters()
 def arm_parameter_vars(fields=ARM_FIELDS):
     """Parameters for the given ArmParameters fields, defaults from Table II.1."""
     return [
-        fmi.real_parameter(name, getattr(_DEFAULTS, name), _ARM_DESCRIPTIONS[name][0], _ARM_DESCRIPTIONS[name][1])
+        fmi.real_parameter(name, getattr(_DEFAULTS, name), PARAMETER_INFO[name][0], PARAMETER_INFO[name][1])
         for name in fields
     ]
 
 
 def arm_description(name):
     """(unit, description) of an ArmParameters field."""
-    return _ARM_DESCRIPTIONS[name]
+    return PARAMETER_INFO[name]
 
 
 _ANGLES = ("theta1_0", "theta2_0")

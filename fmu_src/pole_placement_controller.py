@@ -27,20 +27,9 @@ import armcosim_fmi_support as fmi
 from controller_fmu import manipulator_design
 from controller_fmu.discretization import polynomial_hold_discretization
 from controller_fmu.manipulator import THESIS_OBSERVER_POLES, THESIS_POLES
-from plant_fmu.parameters import ArmParameters
+from plant_fmu.parameters import PARAMETER_INFO, ArmParameters
 
 _DESIGN_ARM_FIELDS = ("m1", "m2", "I1", "I2", "lc1", "lc2", "l1", "kf", "ktau")
-_ARM_TEXT = {
-    "m1": ("kg", "mass of link 1 (Table II.1)"),
-    "m2": ("kg", "mass of link 2 (Table II.1)"),
-    "I1": ("kg.m2", "moment of inertia of link 1 about its centre of mass (Table II.1)"),
-    "I2": ("kg.m2", "moment of inertia of link 2 about its centre of mass (Table II.1)"),
-    "lc1": ("m", "distance from joint 1 to the centre of mass of link 1 (Table II.1)"),
-    "lc2": ("m", "distance from joint 2 to the centre of mass of link 2 (Table II.1)"),
-    "l1": ("m", "length of link 1 (Table II.1)"),
-    "kf": ("N.m.s/rad", "viscous friction coefficient of each joint (Table II.1)"),
-    "ktau": ("N.m/rad", "stepper stiffness at the joint (Fig. II.1)"),
-}
 _DEFAULT_ARM = ArmParameters()
 _POLE_NAMES = tuple(f"p{i}_{part}" for i in range(1, 7) for part in ("re", "im"))
 _OBS_NAMES = tuple(f"obs{i}" for i in range(1, 5))
@@ -92,7 +81,7 @@ def _variables():
     variables.append(fmi.real_parameter("kv", _DEFAULT_ARM.kv, "rad/(V.s)",
                                         "drive constant used by the design (Fig. II.1)"))
     for name in _DESIGN_ARM_FIELDS:
-        unit, text = _ARM_TEXT[name]
+        unit, text = PARAMETER_INFO[name]
         variables.append(fmi.real_parameter(name, getattr(_DEFAULT_ARM, name), unit, text))
     variables.append(fmi.integer_parameter(
         "input_extrapolation_order", 0,

@@ -29,6 +29,22 @@ _UNITS = {
     "tau_max": ("N.m", False),
 }
 
+#: Unit (as FMI model descriptions write it) and description of every field, for the FMUs.
+PARAMETER_INFO = {
+    "m1": ("kg", "mass of link 1 (Table II.1)"),
+    "m2": ("kg", "mass of link 2 (Table II.1)"),
+    "I1": ("kg.m2", "moment of inertia of link 1 about its centre of mass (Table II.1)"),
+    "I2": ("kg.m2", "moment of inertia of link 2 about its centre of mass (Table II.1)"),
+    "lc1": ("m", "distance from joint 1 to the centre of mass of link 1 (Table II.1)"),
+    "lc2": ("m", "distance from joint 2 to the centre of mass of link 2 (Table II.1)"),
+    "l1": ("m", "length of link 1, joint 1 to joint 2 (Table II.1)"),
+    "l2": ("m", "length of link 2, joint 2 to the tip (Table II.1)"),
+    "kf": ("N.m.s/rad", "viscous friction coefficient of each joint (Table II.1, Eq. II.2.1)"),
+    "kv": ("rad/(V.s)", "drive constant: drive angle rate per input volt, x5' = kv u1 (Fig. II.1)"),
+    "ktau": ("N.m/rad", "stepper stiffness at the joint: tau1 = ktau (x5 - theta1) (Fig. II.1)"),
+    "tau_max": ("N.m", "joint torque at the end of the stepper's linear range, 45 electrical deg (Fig. II.2)"),
+}
+
 
 @dataclass(frozen=True)
 class ArmParameters:
