@@ -137,10 +137,6 @@ class _Unit:
             return f" ({(errors or [mine[-1][1]])[-1]})"
         return ""
 
-    def check(self, status, what):
-        if status > FMI2_WARNING:
-            raise CoSimulationError(f"{self.name}: {what} returned fmi2 status {status}{self._reason()}")
-
     def do_step(self, time, step):
         status = self._do_step(self.slave.component, time, step, 1)
         if status > FMI2_WARNING:
