@@ -238,6 +238,16 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
     dask.compute(*jobs, scheduler="processes" if workers > 1 else "sync", num_workers=workers)
 
 
+def _deviation_deg(result, reference):
+    """Largest |theta_result - theta_reference| [deg] at the result's times (interpolating the reference)."""
+    if reference is None:
+        return math.nan
+    return math.degrees(max(
+        float(np.max(np.abs(result[joint] - np.interp(result["time"], reference["time"], reference[joint]))))
+        for joint in ("theta1", "theta2")
+    ))
+
+
 def _discussion(lines, v8):
     """Where we agree with the thesis, and where and why not."""
     lines += [
@@ -301,6 +311,19 @@ def _other_figures(lines, results, figures, jobs):
         reference = max_error(linear["reference"], nonlinear["reference"]).value_deg
         lines.append(f"| Fig. V.20 (poles -90, -80): max error of the 10 deg step [deg] | (not printed) | {ours:.3f} | {reference:.3f} |")
         jobs.append(delayed(four_panel_figure)(linear["cosim"], nonlinear["cosim"], figures / "Figure_V.20.png", "Figure V.20: 10 deg step, real poles shifted to -90, -80"))
+    slip_rows = []
+    for dv in (30, 50):
+        spring, saturated = results.get(f"V8_0_0_{dv}_nonlinear"), results.get(f"slip_{dv}_saturated")
+        if spring and saturated:
+            final = [math.degrees(saturated["cosim"][joint][-1]) for joint in ("theta1", "theta2")]
+            deviation = max_error(spring["cosim"], saturated["cosim"]).value_deg
+            agreement = _deviation_deg(saturated["cosim"], saturated["reference"])
+            slip_rows.append(f"| {dv} deg step, theta20 = 0 | {final[0]:.1f}, {final[1]:.1f} | {deviation:.1f} | {abs(agreement):.2g} |")
+            jobs.append(delayed(four_panel_figure)(
+                spring["cosim"], saturated["cosim"], figures / f"Figure_slip_{dv}.png",
+                f"{dv} deg step: the thesis' linear stepper spring against a torque that saturates at 4.3 N.m",
+                labels=("linear spring (thesis)", "saturating torque"),
+            ))
     from plant_fmu.kinematics import THESIS_LINE
 
     for duration, figure in ((20, "V.16"), (60, "V.17")):
@@ -312,3 +335,21 @@ def _other_figures(lines, results, figures, jobs):
             jobs.append(delayed(trajectory_figure)(nonlinear["cosim"], linear["cosim"], line, figures / f"Figure_{figure}.png",
                               f"Figure {figure}: straight line from x = -70 cm to 70 cm in {duration} s"))
     lines.append("")
+    if slip_rows:
+        lines += [
+            "## What slip does (beyond the thesis)",
+            "",
+            "The thesis only flags slip (|tau| > 4.3 N.m). PlanarArm's `torque_model = 1` makes the stepper's",
+            "torque-angle characteristic saturate instead: linear up to 45 electrical degrees (4.3 N.m at the",
+            "joint, Fig. II.2), constant beyond. With it the 30 deg step still settles, after a large",
+            "excursion; at 50 deg the drives wind up past the rotors and the arm is lost (it spins away): the",
+            "linear design's robustness in Table V.8 rests on the linear spring. (Once lost, the motion is",
+            "chaotic, so co-simulation and monolithic loop part ways in the 50 deg case.)",
+            "",
+            "| case | final theta1, theta2 [deg] | max. deviation from the linear spring [deg] | co-sim vs monolithic [deg] |",
+            "| --- | --- | --- | --- |",
+            *slip_rows,
+            "",
+            "Figures: `figures/Figure_slip_30.png`, `figures/Figure_slip_50.png`.",
+            "",
+        ]

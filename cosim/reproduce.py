@@ -76,6 +76,7 @@ class Case:
     reference: bool = True
     extrapolation: int = 2
     refine: bool = True
+    torque_model: int = 0  # PlanarArm's torque_model: 0 the thesis' linear spring, 1 saturating
 
     def command(self):
         from .signals import RampCommand, StepCommand, StraightLineCommand
@@ -106,6 +107,9 @@ def chapter_v_cases(quick=False):
         cases.append(Case(f"V18_joint1_{plant}", (0, 0), "step", (50, 0), plant))
         cases.append(Case(f"V19_joint2_{plant}", (0, 0), "step", (0, 50), plant))
         cases.append(Case(f"V20_shifted_{plant}", (0, 0), "step", (10, 10), plant, poles=THESIS_V7_POLES, comm_step=2.5e-4))
+    for dv in (30, 50):  # what slip does: the saturating torque-angle characteristic (not in the thesis)
+        cases.append(Case(f"slip_{dv}_saturated", (0, 0), "step", (dv, dv), "nonlinear", torque_model=1))
+    for plant in ("linear", "nonlinear"):
         for duration in (20.0, 60.0):
             cases.append(
                 Case(f"V{16 if duration == 20 else 17}_line_{int(duration)}s_{plant}", (133.95, 32.61), "line", (0, 0),
@@ -151,6 +155,7 @@ def run_case(case, fmu_dir, runs_dir):
         system = closed_loop_description(
             plant, fmu_dir / "PolePlacementController.fmu", theta0, poles=case.poles,
             setting=coupling_setting(case.extrapolation, True),
+            plant_start_values={"torque_model": case.torque_model} if case.plant == "nonlinear" else None,
         )
         comm_step = case.comm_step or DEFAULT_COMM_STEP
         partial = cosim_path.with_suffix(".csv.partial")
@@ -175,7 +180,8 @@ def run_case(case, fmu_dir, runs_dir):
             from controller_fmu import manipulator_design
 
             design = manipulator_design(theta0[1], poles=case.poles)
-            reference = simulate_reference(theta0, command, case.stop_time, REFERENCE_INTERVAL, plant=case.plant, design=design)
+            reference = simulate_reference(theta0, command, case.stop_time, REFERENCE_INTERVAL, plant=case.plant,
+                                           design=design, torque_model=("linear", "saturated")[case.torque_model])
             write_csv(reference, reference_path.with_suffix(".partial"))
             os.replace(reference_path.with_suffix(".partial"), reference_path)
     return {"name": case.name, "cosim": cosim, "reference": reference, "wall": wall}
