@@ -106,7 +106,7 @@ def chapter_v_cases(quick=False):
         cases.append(Case(f"V15_ramp_{plant}", (0, 0), "ramp", (50, 50), plant, duration=0.625))
         cases.append(Case(f"V18_joint1_{plant}", (0, 0), "step", (50, 0), plant))
         cases.append(Case(f"V19_joint2_{plant}", (0, 0), "step", (0, 50), plant))
-        cases.append(Case(f"V20_shifted_{plant}", (0, 0), "step", (10, 10), plant, poles=THESIS_V7_POLES, comm_step=2.5e-4))
+        cases.append(Case(f"V20_shifted_{plant}", (0, 0), "step", (10, 10), plant, poles=THESIS_V7_POLES))
     for dv in (30, 50):  # what slip does: the saturating torque-angle characteristic (not in the thesis)
         cases.append(Case(f"slip_{dv}_saturated", (0, 0), "step", (dv, dv), "nonlinear", torque_model=1))
     for plant in ("linear", "nonlinear"):
