@@ -33,9 +33,9 @@ __all__ = [
     "write_csv",
 ]
 
-#: Communication step of the default coupling [s]. The quadratic scheme is stable up to ~0.6 ms on
-#: the linearised loop (cosim.coupling); the value is chosen from the measured coupling error
-#: (benchmarks/bench_coupling.py).
+#: Communication step of the default coupling [s]. The quadratic scheme is stable up to 0.60 ms on
+#: the linearised loop (cosim.coupling, benchmarks/bench_coupling.py); at 0.5 ms it stays within
+#: 2.5e-4 deg of the continuous loop (the coupling-error table of `armcosim reproduce`).
 DEFAULT_COMM_STEP = 5e-4
 DEFAULT_EXTRAPOLATION_ORDER = 2
 #: Fixed communication step of ClosedLoop.fmu and ClosedLoop.ssp [s].
@@ -43,7 +43,6 @@ CLOSED_LOOP_STEP = 2.5e-4
 #: Fraction of the predicted stability limit above which a communication step is refused.
 STABILITY_MARGIN = 0.9
 
-RESULT_COLUMNS = ("time", "theta1", "theta2", "u1", "u2", "tau1", "tau2")
 _RECORD = (
     "plant.theta1",
     "plant.theta2",
@@ -56,6 +55,11 @@ _RECORD = (
     "plant.x_tip",
     "plant.y_tip",
 )
+#: Columns of a run as recorded: time, then the variables of _RECORD in that order.
+RECORDED_COLUMNS = ("time",) + tuple(address.partition(".")[2] for address in _RECORD)
+#: The columns of ``armcosim simulate --out``: the first ones recorded.
+RESULT_COLUMNS = RECORDED_COLUMNS[:7]
+assert RESULT_COLUMNS == ("time", "theta1", "theta2", "u1", "u2", "tau1", "tau2")
 UNITS = {
     "time": "s",
     "theta1": "rad",
@@ -82,8 +86,13 @@ def controller_start_values(theta_eq, poles=THESIS_POLES, observer_poles=THESIS_
         pole = complex(pole)
         values[f"p{index}_re"] = pole.real
         values[f"p{index}_im"] = pole.imag
-    for index, root in enumerate(observer_poles, start=1):
-        values[f"obs{index}"] = float(np.real(root))
+    roots = np.asarray(observer_poles, dtype=complex)
+    if np.any(roots.imag != 0):
+        raise CouplingError(
+            f"observer_poles: PolePlacementController takes real roots of |Q(s)| (obs1..obs4); got {roots.tolist()}"
+        )
+    for index, root in enumerate(roots.real, start=1):
+        values[f"obs{index}"] = float(root)
     if kv is not None:
         values["kv"] = float(kv)
     return values
@@ -222,14 +231,18 @@ def simulate_closed_loop(
 
 
 class CsvWriter:
-    """Writes rows as they come (flushing every ``flush_every`` rows): a long run loses nothing."""
+    """Writes rows as they come (flushing every ``flush_every`` rows): a long run loses nothing.
+
+    ``columns`` name the first values of each row (a row may carry more, which are dropped): for a
+    run of :func:`simulate_closed_loop`, a prefix of RECORDED_COLUMNS. SI units (see UNITS).
+    """
 
     def __init__(self, path, columns, flush_every=100):
         self.path = Path(path)
         self.columns = list(columns)
         self._file = open(self.path, "w", newline="")
         self._writer = csv.writer(self._file)
-        self._writer.writerow(self.columns)  # SI units: see UNITS
+        self._writer.writerow(self.columns)
         self._count = 0
         self._flush_every = flush_every
 
@@ -244,24 +257,21 @@ class CsvWriter:
 
 
 def write_csv(result, path, columns=None):
-    """Write a structured result array as CSV (SI units; units listed in a comment-free header)."""
+    """Write a structured result array as CSV, a header of field names, SI units."""
     columns = list(result.dtype.names) if columns is None else list(columns)
-    with open(path, "w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(columns)
-        for row in result[columns]:
-            writer.writerow([repr(float(value)) for value in row])
+    writer = CsvWriter(path, columns)
+    try:
+        for row in result[columns].tolist():
+            writer(row)
+    finally:
+        writer.close()
     return Path(path)
 
 
 def build_closed_loop_exports(out_dir, paths):
-    """ClosedLoop.fmu and ClosedLoop.ssp from built FMUs (issue 4); empty until the export exists."""
-    try:
-        from . import export
-    except ImportError:
-        return {}
-    if not hasattr(export, "build_closed_loop_exports"):
-        return {}
+    """ClosedLoop.fmu and ClosedLoop.ssp from built FMUs, at CLOSED_LOOP_STEP."""
+    from . import export
+
     # fixed steps in the container and in Ecos (no start refinement): 0.25 ms keeps a 10 deg step
     # within ~3e-4 deg of the continuous loop (the report's coupling-error table)
     return export.build_closed_loop_exports(out_dir, paths, step_size=CLOSED_LOOP_STEP)

@@ -372,9 +372,8 @@ class Master:
         Returns
         -------
         numpy.ndarray
-            Structured array with ``time`` and one field per recorded variable (its address with
-            the dot replaced by ``_`` is not used: the field is the variable name when unique, else
-            ``component_variable``).
+            Structured array with ``time`` and one field per recorded variable, named by the
+            variable when that is unique among ``record``, else ``component_variable``.
 
         Raises
         ------
@@ -384,6 +383,8 @@ class Master:
             When an FMU call fails.
         """
         problems = []
+        if commands_at not in ("start", "end"):
+            problems.append(f"commands_at must be 'start' or 'end'; got {commands_at!r}")
         if not (math.isfinite(step_size) and step_size > 0):
             problems.append(f"step_size must be a positive number of seconds; got {step_size!r}")
         if not (math.isfinite(stop_time) and stop_time > start_time):
@@ -406,8 +407,6 @@ class Master:
             self.instantiate()
         self._prepare_exchange()
         # The commands for every communication point at once: one vectorised call, not one per step.
-        if commands_at not in ("start", "end"):
-            raise ValueError(f"commands_at must be 'start' or 'end'; got {commands_at!r}")
         points = np.array([entry[2 if commands_at == "end" else 0] for entry in schedule])
         table = {name: np.broadcast_to(np.asarray(values, dtype=float), points.shape) for name, values in commands(points).items()}
         for name, values in table.items():

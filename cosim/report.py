@@ -139,8 +139,7 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
         f"Wall time of this reproduction: {elapsed:.1f} s on {workers} processes.",
         "",
         "**Settling time** (the thesis does not define it): the time after which both joints stay within "
-        f"{SETTLING_BAND.describe() if hasattr(SETTLING_BAND, 'describe') else SETTLING_BAND} of their commanded change "
-        "(see `cosim.metrics`). **Peak overshoot**: how far a joint passes its target, the larger of the two joints. "
+        f"{SETTLING_BAND.describe()} of their targets (see `cosim.metrics`). **Peak overshoot**: how far a joint passes its target, the larger of the two joints. "
         "**Max. error**: nonlinear minus linear response, the signed value of largest magnitude over both joints. "
         "**Slip**: |tau| > 4.3 N.m on either joint.",
         "",

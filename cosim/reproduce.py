@@ -133,6 +133,7 @@ def run_case(case, fmu_dir, runs_dir):
     """
     from .experiments import (
         DEFAULT_COMM_STEP,
+        RECORDED_COLUMNS,
         CsvWriter,
         closed_loop_description,
         coupling_setting,
@@ -159,8 +160,7 @@ def run_case(case, fmu_dir, runs_dir):
         )
         comm_step = case.comm_step or DEFAULT_COMM_STEP
         partial = cosim_path.with_suffix(".csv.partial")
-        columns = ("time", "theta1", "theta2", "u1", "u2", "tau1", "tau2", "omega1", "omega2", "x_tip", "y_tip")
-        writer = CsvWriter(partial, columns)
+        writer = CsvWriter(partial, RECORDED_COLUMNS)
         started = time.perf_counter()
         try:
             cosim = simulate_closed_loop(
