@@ -9,11 +9,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from cosim.build import build_fmus
-from cosim.experiments import DEFAULT_COMM_STEP, closed_loop_description
-from cosim.master import Master
-from cosim.reference import simulate_reference
-from cosim.signals import StepCommand
+from cosim.fmi.build import build_fmus
+from cosim.thesis.experiments import DEFAULT_COMM_STEP, closed_loop_description
+from cosim.fmi.master import Master
+from cosim.analysis.reference import simulate_reference
+from cosim.thesis.signals import StepCommand
 
 STOP = 15.0
 

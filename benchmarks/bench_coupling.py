@@ -1,4 +1,4 @@
-"""Predicted stability limits of the Jacobi coupling (cosim.coupling) per extrapolation scheme,
+"""Predicted stability limits of the Jacobi coupling (cosim.analysis.coupling) per extrapolation scheme,
 for the thesis design (poles -900/-800) and Table V.7's (-90/-80), plant linearised at the design point.
 
 Run: python benchmarks/bench_coupling.py
@@ -6,8 +6,8 @@ Run: python benchmarks/bench_coupling.py
 import math
 
 from controller_fmu import manipulator_design
-from cosim.coupling import CouplingSetting, stability_limit
-from cosim.reproduce import THESIS_V7_POLES
+from cosim.analysis.coupling import CouplingSetting, stability_limit
+from cosim.thesis.cases import THESIS_V7_POLES
 from plant_fmu.linearization import linearize
 from plant_fmu.parameters import TABLE_II_1
 

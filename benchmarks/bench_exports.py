@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.build import build_fmus
-from cosim.experiments import CLOSED_LOOP_STEP, build_closed_loop_exports, closed_loop_description, simulate_closed_loop
-from cosim.export import run_ssp_in_ecos
-from cosim.reference import simulate_reference
-from cosim.signals import StepCommand
+from cosim.fmi.build import build_fmus
+from cosim.thesis.experiments import CLOSED_LOOP_STEP, build_closed_loop_exports, closed_loop_description, simulate_closed_loop
+from cosim.fmi.engines import run_ssp_in_ecos
+from cosim.analysis.reference import simulate_reference
+from cosim.thesis.signals import StepCommand
 
 V = 0.1745
 STOP = 15.0

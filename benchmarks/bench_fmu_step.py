@@ -6,13 +6,13 @@ For every configuration it times a loop of steps and reports the best of ``--rep
 
 * ``wrapper``: fmpy's FMU2Slave methods, ``setReal(inputs); doStep; getReal(outputs)``
   (fmpy builds the ctypes arrays on every call);
-* ``raw``: the same three FMI calls through fmpy's loaded C functions with ctypes arrays built once
+* ``raw``: the same three FMI calls through the FMU library's C functions (as fmpy typed them) with ctypes arrays built once
   (fmpy/examples/efficient_loops.py's advice), status checked by hand;
 * ``doStep``: the raw doStep alone (the slave's own work plus pythonfmu's C++ <-> Python crossing).
 
 The last rows couple PlanarArm (or PlanarArmLinear) and PolePlacementController in FMI 2.0's
 Jacobi order (get all outputs, set all inputs, step both), the loop a master runs.
-Without ``--fmu-dir`` the FMUs are built into a temporary folder first (cosim.build).
+Without ``--fmu-dir`` the FMUs are built into a temporary folder first (cosim.fmi.build).
 """
 
 from __future__ import annotations
@@ -53,12 +53,12 @@ class Fmu:
         fmu.exitInitializationMode()
 
     def raw(self, inputs, outputs):
-        """Prebuilt ctypes arrays and the C functions fmpy loaded."""
-        f = self.fmu._functions
+        """Prebuilt ctypes arrays and the C functions of the FMU's library (typed by fmpy)."""
+        library = self.fmu.dll
         comp = self.fmu.component
         vin = (ctypes.c_uint * len(inputs))(*[self.vr[n] for n in inputs])
         vout = (ctypes.c_uint * len(outputs))(*[self.vr[n] for n in outputs])
-        return f["fmi2SetReal"], f["fmi2DoStep"], f["fmi2GetReal"], comp, vin, vout
+        return library.fmi2SetReal, library.fmi2DoStep, library.fmi2GetReal, comp, vin, vout
 
     def close(self):
         self.fmu.terminate()
@@ -163,7 +163,7 @@ def main(argv=None):
 
     with tempfile.TemporaryDirectory(prefix="bench_fmus_") as tmp:
         if args.fmu_dir is None:
-            from cosim.build import build_fmus
+            from cosim.fmi.build import build_fmus
 
             paths = build_fmus(tmp)
         else:

@@ -17,16 +17,16 @@ import argparse
 import csv
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 
 from controller_fmu import manipulator_design
-from cosim import metrics
-from cosim.reference import simulate_reference
-from cosim.signals import step_command_deg
+from cosim.thesis import metrics
+from cosim.thesis.printed import THESIS_DATA
+from cosim.analysis.reference import simulate_reference
+from cosim.thesis.signals import step_command_deg
 
-TABLE_V8 = Path(__file__).resolve().parents[1] / "tests" / "data" / "table_V8.csv"
+TABLE_V8 = THESIS_DATA / "table_V8.csv"
 
 #: Candidate settling bands compared with Table V.8 (--settling).
 CANDIDATE_BANDS = {
@@ -77,7 +77,7 @@ def time_loop(stop_time=15.0, output_interval=0.01, repeat=3, method="LSODA"):
 
 
 def table_v8(stop_time=30.0, output_interval=5e-4, band=metrics.SETTLING_BAND, bands=None):
-    """Every row of Table V.8 (tests/data/table_V8.csv) recomputed with the monolithic loop.
+    """Every row of Table V.8 (cosim/thesis/data/table_V8.csv) recomputed with the monolithic loop.
 
     Parameters
     ----------
@@ -91,7 +91,7 @@ def table_v8(stop_time=30.0, output_interval=5e-4, band=metrics.SETTLING_BAND, b
     Returns
     -------
     list of (dict, dict, dict)
-        The thesis' row (strings from the CSV), ours (:func:`cosim.metrics.table_v8_row`), and the
+        The thesis' row (strings from the CSV), ours (:func:`cosim.thesis.metrics.table_v8_row`), and the
         linear/nonlinear settling times for each of ``bands``.
     """
     with open(TABLE_V8, newline="") as handle:

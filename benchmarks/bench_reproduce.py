@@ -8,7 +8,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from cosim.reproduce import reproduce
+from cosim.thesis.reproduce import reproduce
 
 
 def main():

@@ -32,7 +32,7 @@ import scipy.linalg
 
 from .errors import DesignError
 
-__all__ = ["InvalidDiscretizationError", "polynomial_hold_discretization"]
+__all__ = ["InvalidDiscretizationError", "polynomial_hold_discretization", "extrapolation_coefficients"]
 
 
 class InvalidDiscretizationError(DesignError):
@@ -129,3 +129,55 @@ def polynomial_hold_discretization(A, B, h, order):
         math.factorial(k) * E[:n, n + k * m : n + (k + 1) * m] for k in range(order + 1)
     )
     return Phi, Gammas
+
+
+def extrapolation_coefficients(times, values):
+    """The polynomial through the last communication points, for a pair of inputs (both joints).
+
+    The input extrapolation of our FMUs (and the coupling analysis, which takes its weights from
+    here): through the points ``(times[i], values[i])``, newest first (1, 2 or 3 of them: hold,
+    linear, quadratic extrapolation), the polynomial ``p(tau) = c0 + c1 tau + c2 tau^2`` in the
+    local time ``tau = t - times[0]`` of the step that starts at the newest point, by Newton's
+    divided differences (the steps need not be equal). Unrolled for two channels: it runs in every
+    communication step of the FMUs, in plain floats.
+
+    Parameters
+    ----------
+    times : sequence of float
+        Communication points [s], newest first, distinct; 1 to 3 of them.
+    values : sequence of pairs of float
+        The two inputs at those points.
+
+    Returns
+    -------
+    list of float
+        ``[c0 of input 1, c0 of input 2, c1 of input 1, c1 of input 2, ...]`` up to the degree the
+        points allow (a new list).
+
+    Examples
+    --------
+    Through (tau, value) = (0, 1), (-0.5, 0), (-1, 1) for the first input, p(tau) = 1 + 4 tau + 4 tau^2;
+    the second input is constant:
+
+    >>> extrapolation_coefficients([1.0, 0.5, 0.0], [(1.0, 2.0), (0.0, 2.0), (1.0, 2.0)])
+    [1.0, 2.0, 4.0, 0.0, 4.0, 0.0]
+    """
+    a0, b0 = values[0]
+    n = len(times)
+    if n == 1:
+        return [a0, b0]
+    t0, t1 = times[0], times[1]
+    a1, b1 = values[1]
+    r01 = 1.0 / (t0 - t1)
+    da, db = (a0 - a1) * r01, (b0 - b1) * r01
+    if n == 2:
+        return [a0, b0, da, db]
+    t2 = times[2]
+    a2, b2 = values[2]
+    r12 = 1.0 / (t1 - t2)
+    r02 = 1.0 / (t0 - t2)
+    dda = (da - (a1 - a2) * r12) * r02
+    ddb = (db - (b1 - b2) * r12) * r02
+    s = t1 - t0
+    # Newton form p(tau) = v0 + d01 tau + d012 tau (tau - s), expanded in powers of tau
+    return [a0, b0, da - dda * s, db - ddb * s, dda, ddb]

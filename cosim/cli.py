@@ -8,11 +8,35 @@ import argparse
 import json
 import math
 import sys
+import tempfile
+import time
+from pathlib import Path
 
-__all__ = ["main", "parse_complex_list"]
+import numpy as np
+
+from controller_fmu import THESIS_OBSERVER_POLES, THESIS_POLES, manipulator_design
+from cosim.errors import CoSimulationError, InputError
+from cosim.fmi.build import FMU_NAMES, build_fmus
+from cosim.fmi.results import CsvWriter
+from cosim.thesis.experiments import (
+    DEFAULT_COMM_STEP,
+    RESULT_COLUMNS,
+    build_closed_loop_exports,
+    check_coupling,
+    closed_loop_description,
+    coupling_setting,
+    plant_offers_extrapolation,
+    simulate_closed_loop,
+)
+from cosim.thesis.figures import four_panel_figure
+from cosim.thesis.reproduce import reproduce
+from cosim.thesis.signals import RampCommand, StepCommand, StraightLineCommand, TabulatedCommand
+from plant_fmu.kinematics import THESIS_LINE
+
+__all__ = ["main", "parse_complex_list", "build_parser", "CommandLineError"]
 
 
-class CommandLineError(ValueError):
+class CommandLineError(InputError):
     """A flag's value is not what the command accepts."""
 
 
@@ -95,8 +119,6 @@ def format_design_table(design, theta1_deg, theta2_deg):
 
 
 def _command_design(arguments):
-    from controller_fmu import THESIS_OBSERVER_POLES, THESIS_POLES, manipulator_design
-
     poles = (
         parse_complex_list(arguments.poles, "--poles") if arguments.poles else list(THESIS_POLES)
     )
@@ -120,6 +142,149 @@ def _command_design(arguments):
     return 0
 
 
+PLANT_FMUS = {"nonlinear": "PlanarArm", "linear": "PlanarArmLinear"}
+
+
+def _command_build(arguments):
+    paths = build_fmus(Path(arguments.out))
+    paths.update(build_closed_loop_exports(Path(arguments.out), paths))
+    for name, path in paths.items():
+        print(f"{name}: {path}")
+    return 0
+
+
+def _fmus(directory):
+    """The project's FMUs in ``directory``, building them if missing."""
+    directory = Path(directory)
+    paths = {name: directory / f"{name}.fmu" for name in FMU_NAMES}
+    if not all(path.exists() for path in paths.values()):
+        paths = build_fmus(directory)
+    return paths
+
+
+def _command_signal(arguments, theta0):
+    given = [name for name, value in (("--step", arguments.step), ("--line", arguments.line),
+                                      ("--command-file", arguments.command_file)) if value is not None]
+    if len(given) != 1:
+        raise CommandLineError(f"give exactly one of --step, --line, --command-file; got {', '.join(given) or 'none'}")
+    if arguments.command_file is not None:
+        return TabulatedCommand.from_csv(arguments.command_file)
+    if arguments.line is not None:
+        if not arguments.line > 0:
+            raise CommandLineError(f"--line must be a duration > 0 s; got {arguments.line}")
+        return StraightLineCommand(theta0, THESIS_LINE[1], arguments.line)
+    delta1 = math.radians(arguments.step)
+    delta2 = math.radians(arguments.step if arguments.step2 is None else arguments.step2)
+    if arguments.ramp is not None:
+        return RampCommand(theta0, (delta1, delta2), arguments.ramp)
+    return StepCommand(theta0, (delta1, delta2))
+
+
+def _command_simulate(arguments):
+    problems = []
+    if not arguments.stop_time > 0:
+        problems.append(f"--stop-time must be > 0 s; got {arguments.stop_time}")
+    if arguments.comm_step is not None and not arguments.comm_step > 0:
+        problems.append(f"--comm-step must be > 0 s; got {arguments.comm_step}")
+    if arguments.ramp is not None and not arguments.ramp > 0:
+        problems.append(f"--ramp must be > 0 s; got {arguments.ramp}")
+    if arguments.extrapolation not in (0, 1, 2):
+        problems.append(f"--extrapolation must be 0, 1 or 2; got {arguments.extrapolation}")
+    if problems:
+        raise CommandLineError("; ".join(problems))
+    theta0 = (math.radians(arguments.theta1), math.radians(arguments.theta2))
+    command = _command_signal(arguments, theta0)
+    with tempfile.TemporaryDirectory(prefix="armcosim-fmus-") as scratch:
+        fmus = _fmus(arguments.fmu_dir or scratch)
+        controller = fmus["PolePlacementController"]
+        if arguments.plant in PLANT_FMUS:
+            plant = fmus[PLANT_FMUS[arguments.plant]]
+        else:
+            plant = Path(arguments.plant)
+            if not plant.is_file():
+                raise CommandLineError(f"--plant must be nonlinear, linear or an existing .fmu file; got {arguments.plant!r}")
+        extrapolates = plant_offers_extrapolation(plant)
+        setting = coupling_setting(arguments.extrapolation, extrapolates)
+        comm_step = DEFAULT_COMM_STEP if arguments.comm_step is None else arguments.comm_step
+        limit = check_coupling(theta0, comm_step, setting, action="warn" if arguments.force else "error")
+        output_interval = _output_interval(arguments.output_interval, comm_step)
+        refine = None if arguments.fixed_step else min(1e-5, comm_step)
+        print(
+            f"coupling: Jacobi, communication step {comm_step:g} s (start of the transient refined from "
+            f"{refine if refine else comm_step:g} s), extrapolation plant u {setting.plant}, controller y "
+            f"{setting.y}, K(s)u path {setting.u_path}; predicted stable up to {limit:.3g} s"
+        )
+        writer = CsvWriter(arguments.out, RESULT_COLUMNS) if arguments.out else None
+        started = time.perf_counter()
+        try:
+            result = simulate_closed_loop(
+                closed_loop_description(plant, controller, theta0, setting=setting),
+                command,
+                arguments.stop_time,
+                comm_step=comm_step,
+                output_interval=output_interval,
+                writer=writer,
+                initial_step=refine,
+            )
+        finally:
+            if writer is not None:
+                writer.close()
+        wall = time.perf_counter() - started
+        print(f"simulated {arguments.stop_time:g} s in {wall:.2f} s wall ({wall / arguments.stop_time:.3f} s per simulated s)")
+        if arguments.out:
+            print(f"wrote {arguments.out} (columns {', '.join(RESULT_COLUMNS)}; SI units)")
+        if arguments.plot:
+            linear = result
+            if arguments.plant != "linear":
+                linear_setting = coupling_setting(arguments.extrapolation, True)
+                linear = simulate_closed_loop(
+                    closed_loop_description(fmus["PlanarArmLinear"], controller, theta0, setting=linear_setting),
+                    command,
+                    arguments.stop_time,
+                    comm_step=comm_step,
+                    output_interval=output_interval,
+                    initial_step=refine,
+                )
+            times = result["time"]
+            values = command(times)
+            four_panel_figure(
+                linear,
+                result,
+                arguments.plot,
+                f"theta10 = {arguments.theta1:g} deg, theta20 = {arguments.theta2:g} deg, "
+                f"{_describe(arguments)} ({arguments.plant} plant)",
+                command=(times, values[0], values[1]),
+                labels=("linear model", "nonlinear model" if arguments.plant == "nonlinear" else str(arguments.plant)),
+            )
+            print(f"wrote {arguments.plot}")
+    final = result[-1]
+    print(
+        f"final angles: theta1 = {math.degrees(final['theta1']):.4f} deg, theta2 = {math.degrees(final['theta2']):.4f} deg; "
+        f"max |tau| = {max(np.max(np.abs(result['tau1'])), np.max(np.abs(result['tau2']))):.3f} N.m"
+    )
+    return 0
+
+
+def _describe(arguments):
+    if arguments.step is not None:
+        return f"dv = {arguments.step:g}/{arguments.step if arguments.step2 is None else arguments.step2:g} deg"
+    if arguments.line is not None:
+        return f"straight line in {arguments.line:g} s"
+    return f"command file {arguments.command_file}"
+
+
+def _output_interval(requested, comm_step):
+    """The output interval: requested (or 10 ms), rounded to a whole multiple of the step."""
+    interval = 1e-2 if requested is None else requested
+    if not interval > 0:
+        raise CommandLineError(f"--output-interval must be > 0 s; got {interval}")
+    return max(1, round(interval / comm_step)) * comm_step
+
+
+def _command_reproduce(arguments):
+    return reproduce(Path(arguments.out), workers=arguments.workers, quick=arguments.quick, fmu_dir=arguments.fmu_dir)
+
+
 def build_parser():
     parser = _Parser(prog="armcosim", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -133,16 +298,43 @@ def build_parser():
     design.add_argument("--json", action="store_true", help="print a JSON object instead")
     design.set_defaults(handler=_command_design)
 
-    from . import commands as extra_commands
+    build = commands.add_parser("build", help="build the FMUs (and the closed-loop FMU and SSP) into a directory")
+    build.add_argument("--out", required=True, help="output directory")
+    build.set_defaults(handler=_command_build)
 
-    extra_commands.register(commands, _finite_float)
+    simulate = commands.add_parser("simulate", help="co-simulate the loop for a step or ramp command")
+    simulate.add_argument("--theta1", type=_finite_float("--theta1"), default=0.0, help="theta10 [deg]")
+    simulate.add_argument("--theta2", type=_finite_float("--theta2"), default=0.0, help="theta20 [deg]")
+    simulate.add_argument("--step", type=_finite_float("--step"), help="command step dv1 [deg] (and dv2 unless --step2)")
+    simulate.add_argument("--line", type=_finite_float("--line"),
+                          help="instead: the tip along the thesis' straight line to x = 0.70 m in this many seconds "
+                               "(start at --theta1 133.95 --theta2 32.61 for Figs. V.16-V.17)")
+    simulate.add_argument("--command-file", help="instead: a CSV with columns time [s], v1, v2 [rad]")
+    simulate.add_argument("--step2", type=_finite_float("--step2"), help="command step dv2 of joint 2 [deg]")
+    simulate.add_argument("--ramp", type=_finite_float("--ramp"), help="reach the step by a ramp of this duration [s]")
+    simulate.add_argument("--plant", default="nonlinear", help="nonlinear, linear, or the path of a plant FMU")
+    simulate.add_argument("--stop-time", type=_finite_float("--stop-time"), default=15.0, help="[s]")
+    simulate.add_argument("--comm-step", type=_finite_float("--comm-step"), help="communication step [s]")
+    simulate.add_argument("--extrapolation", type=int, default=2, help="input extrapolation order 0, 1 or 2")
+    simulate.add_argument("--fixed-step", action="store_true", help="do not refine the start of the transient")
+    simulate.add_argument("--force", action="store_true", help="run a coupling predicted to diverge (warns)")
+    simulate.add_argument("--output-interval", type=_finite_float("--output-interval"), help="recording interval [s]")
+    simulate.add_argument("--out", help="CSV file of the run (SI units)")
+    simulate.add_argument("--plot", help="PNG of the thesis' four panels")
+    simulate.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs")
+    simulate.set_defaults(handler=_command_simulate)
+
+    study = commands.add_parser("reproduce", help="all of Chapter V: tables, figures, report")
+    study.add_argument("--out", required=True, help="output directory")
+    study.add_argument("--workers", type=int, default=2, help="parallel processes (Dask)")
+    study.add_argument("--quick", action="store_true", help="a reduced case set (for tests)")
+    study.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs")
+    study.set_defaults(handler=_command_reproduce)
     return parser
 
 
 def main(argv=None):
     """Entry point of ``armcosim``; returns the exit status."""
-    from .master import CoSimulationError
-
     parser = build_parser()
     arguments = parser.parse_args(argv)
     try:

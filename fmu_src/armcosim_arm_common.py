@@ -4,7 +4,8 @@ Bundled as the top-level module ``armcosim_arm_common`` into both plant FMUs.
 
 Interface (a contract with the master and the controller FMU): inputs ``u1``, ``u2`` [V]; outputs
 ``theta1``, ``theta2`` [rad, absolute: link 1 from the x axis, link 2 relative to link 1, Fig. II.3],
-``omega1``, ``omega2`` [rad/s], ``tau1``, ``tau2`` [N.m], ``x_tip``, ``y_tip`` [m] and ``slip``;
+``omega1``, ``omega2`` [rad/s], ``tau1``, ``tau2`` [N.m], ``dtheta_e1``, ``dtheta_e2`` (the steppers'
+electrical torque angles [rad]), ``x_tip``, ``y_tip`` [m] and ``slip``;
 parameters ``theta1_0``, ``theta2_0`` (the arm starts at rest there with the drives aligned, zero
 torque), the constants of Table II.1 and ``input_extrapolation_order``. No output depends directly
 on ``u`` (the drives integrate it, Fig. II.1).
@@ -13,6 +14,7 @@ on ``u`` (the drives integrate it, Fig. II.1).
 from __future__ import annotations
 
 import armcosim_fmi_support as fmi
+from plant_fmu.dynamics import make_torque_function, slipping, torque_angle
 from plant_fmu.kinematics import forward_kinematics
 from plant_fmu.parameters import PARAMETER_INFO, ArmParameters
 
@@ -51,14 +53,18 @@ def plant_variables(extra_parameters=()):
                         initial_depends_on=("theta2_0",)),
         fmi.real_output("omega1", "rad/s", "angular rate of joint 1, theta1'"),
         fmi.real_output("omega2", "rad/s", "angular rate of joint 2, theta2'"),
-        fmi.real_output("tau1", "N.m", "stepper torque at joint 1, ktau (x5 - theta1) (Fig. II.1)"),
-        fmi.real_output("tau2", "N.m", "stepper torque at joint 2, ktau (x6 - theta2) (Fig. II.1)"),
+        fmi.real_output("tau1", "N.m", "stepper torque at joint 1 for the drive lag x5 - theta1 (Figs. II.1, II.2)"),
+        fmi.real_output("tau2", "N.m", "stepper torque at joint 2 for the drive lag x6 - theta2 (Figs. II.1, II.2)"),
+        fmi.real_output("dtheta_e1", "rad", "electrical torque angle of stepper 1, (pi/4) ktau (x5 - theta1) / "
+                        "tau_max: 45 deg(el) at the end of the linear range (Fig. II.2)"),
+        fmi.real_output("dtheta_e2", "rad", "electrical torque angle of stepper 2, (pi/4) ktau (x6 - theta2) / "
+                        "tau_max (Fig. II.2)"),
         fmi.real_output("x_tip", "m", "x coordinate of the tip of link 2 (Fig. II.3)", initial_depends_on=_TIP),
         fmi.real_output("y_tip", "m", "y coordinate of the tip of link 2 (Fig. II.3)", initial_depends_on=_TIP),
         fmi.boolean_output(
             "slip",
-            "true while a stepper is outside its linear range, |ktau (x5 - theta1)| > tau_max or "
-            "|ktau (x6 - theta2)| > tau_max (Fig. II.2: the thesis' slip criterion)",
+            "true while a stepper is outside its linear range, |dtheta_e1| or |dtheta_e2| > 45 deg(el) "
+            "(Fig. II.2: the thesis' slip criterion)",
         ),
         fmi.real_parameter("theta1_0", 0.0, "rad",
                            "initial angle of link 1; the arm starts at rest with drive 1 aligned (zero torque)"),
@@ -78,7 +84,8 @@ def plant_variables(extra_parameters=()):
 
 class ArmSlave(fmi.CosimSlave):
     """Common part of the plant slaves. Subclasses implement ``build_model``, ``step`` and
-    ``absolute_state`` (the state of Eq. II.3.2 in absolute coordinates)."""
+    ``absolute_state`` (the state of Eq. II.3.2 in absolute coordinates); ``build_model`` may set
+    ``self._torques`` to another torque model (plant_fmu.dynamics.make_torque_function)."""
 
     DEFAULT_EXPERIMENT = (0.0, 6.0, 2.5e-4)
     LAZY_OUTPUTS = ("x_tip", "y_tip")  # forward_kinematics costs ~2 us; computed only when read
@@ -87,7 +94,8 @@ class ArmSlave(fmi.CosimSlave):
         super().__init__(**kwargs)
         vr = self._vr
         self._vr_u = (vr["u1"], vr["u2"])
-        self._vr_out = tuple(vr[n] for n in ("theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "slip"))
+        self._vr_out = tuple(vr[n] for n in ("theta1", "theta2", "omega1", "omega2", "tau1", "tau2",
+                                             "dtheta_e1", "dtheta_e2", "slip"))
         self._history = fmi.InputHistory(2, 0)
         self._params = None
 
@@ -106,9 +114,7 @@ class ArmSlave(fmi.CosimSlave):
             raise fmi.FmuError(problems)
         self._params = params
         self._history = fmi.InputHistory(2, order)
-        ktau, tau_max = params.ktau, params.tau_max
-        self._ktau = ktau
-        self._tau_max = tau_max
+        self._torques = make_torque_function(params, "linear")  # a subclass may choose another model
         self.build_model(p, params)
 
     def check_parameters(self, p):
@@ -122,12 +128,14 @@ class ArmSlave(fmi.CosimSlave):
         return self._history.push_coefficients(t, (val[vu1], val[vu2]))
 
     def compute_outputs(self):
-        th1, th2, w1, w2, x5, x6 = self.absolute_state()
-        tau1, tau2 = self.torques(th1, th2, x5, x6)
-        ktau, tau_max = self._ktau, self._tau_max
-        slip = abs(ktau * (x5 - th1)) > tau_max or abs(ktau * (x6 - th2)) > tau_max
+        x = self.absolute_state()
+        th1, th2, w1, w2, x5, x6 = x
+        tau1, tau2 = self._torques(x)
+        params = self._params
+        angle1, angle2 = torque_angle(x5 - th1, params), torque_angle(x6 - th2, params)
+        slip = slipping(angle1) or slipping(angle2)
         val = self._val
-        for vr, value in zip(self._vr_out, (th1, th2, w1, w2, tau1, tau2, slip)):
+        for vr, value in zip(self._vr_out, (th1, th2, w1, w2, tau1, tau2, angle1, angle2, slip)):
             val[vr] = value
 
     def compute_lazy_outputs(self):
@@ -135,7 +143,3 @@ class ArmSlave(fmi.CosimSlave):
         x_tip, y_tip = forward_kinematics(val[vr["theta1"]], val[vr["theta2"]], self._params)
         val[vr["x_tip"]] = float(x_tip)
         val[vr["y_tip"]] = float(y_tip)
-
-    def torques(self, th1, th2, x5, x6):
-        ktau = self._ktau
-        return ktau * (x5 - th1), ktau * (x6 - th2)

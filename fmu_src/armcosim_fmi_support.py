@@ -1,7 +1,7 @@
 """FMI 2.0 co-simulation support shared by the project's pythonfmu slaves.
 
 Bundled, identically, as the top-level module ``armcosim_fmi_support`` into every FMU that
-``cosim.build`` writes (all pythonfmu FMUs of a process share one interpreter and import their modules
+``cosim.fmi.build`` writes (all pythonfmu FMUs of a process share one interpreter and import their modules
 by name, hence the project prefix). It gives a slave:
 
 * a declarative variable table (:class:`Var`) from which the complete ``modelDescription.xml`` is
@@ -13,7 +13,8 @@ by name, hence the project prefix). It gives a slave:
 * FMU state get/set (and serialisation) covering all hidden state: what the slave returns from
   :meth:`CosimSlave.hidden_state` travels with the registered variables;
 * :class:`InputHistory`, the polynomial extrapolation of inputs from the last 1, 2 or 3 communication
-  points (FMI 2.0 forbids nothing else: pythonfmu answers fmi2SetRealInputDerivatives with fmi2Error).
+  points (pythonfmu answers fmi2SetRealInputDerivatives with fmi2Error, so an FMU can only
+  extrapolate what it was given).
 
 How pythonfmu 0.7.0 reports a failure (read from its C++ sources and measured): every Python exception
 escaping a slave method becomes ``fmi2Fatal`` (there is no way for Python code to return fmi2Error),
@@ -32,13 +33,17 @@ import json
 import math
 import sys
 import uuid
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 from xml.etree.ElementTree import Element, SubElement, tostring
 
 from pythonfmu import Fmi2Slave
+from pythonfmu import __version__ as pythonfmu_version
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real
+
+from controller_fmu.discretization import extrapolation_coefficients
 
 __all__ = [
     "FmuError",
@@ -230,16 +235,17 @@ def _guarded(method):
 
 
 class InputHistory:
-    """Values of some inputs at the last (up to three) communication points, for extrapolation.
+    """The two inputs of a pair (u1, u2 or y1, y2) at the last (up to three) communication points,
+    for extrapolation over the next step.
 
-    The polynomial through the last ``order + 1`` points (fewer while the history is short) is
-    written in the local time ``tau = s - t`` of the step starting at the newest point ``t``:
-    ``p(tau) = c0 + c1 tau + c2 tau^2`` (Newton's divided differences; steps need not be equal).
+    The polynomial through the last ``order + 1`` points (fewer while the history is short) comes
+    from :func:`controller_fmu.discretization.extrapolation_coefficients`, in the local time
+    ``tau = s - t`` of the step starting at the newest point ``t``: ``p(tau) = c0 + c1 tau + c2 tau^2``.
 
     Parameters
     ----------
     channels : int
-        Number of inputs.
+        Number of inputs: 2.
     order : int
         0 hold, 1 linear, 2 quadratic.
     """
@@ -247,6 +253,8 @@ class InputHistory:
     __slots__ = ("channels", "order", "times", "values")
 
     def __init__(self, channels, order):
+        if channels != 2:
+            raise FmuError(f"an input history holds a pair of inputs; got {channels} channels")
         self.channels = channels
         self.order = order
         self.times: List[float] = []
@@ -258,14 +266,15 @@ class InputHistory:
 
     def push(self, t, values):
         """Record the inputs at communication point ``t`` (newest first; a repeated t replaces)."""
-        if self.times and self.times[0] == t:
-            self.times[0] = t
-            self.values[0] = tuple(values)
+        times, past = self.times, self.values
+        if times and times[0] == t:
+            past[0] = tuple(values)
             return
-        self.times.insert(0, t)
-        self.values.insert(0, tuple(values))
-        del self.times[self.order + 1 :]
-        del self.values[self.order + 1 :]
+        times.insert(0, t)
+        past.insert(0, tuple(values))
+        if len(times) > self.order + 1:
+            times.pop()
+            past.pop()
 
     def coefficients(self):
         """``[c0 of every channel, c1 of every channel, ...]`` up to the order the history allows.
@@ -273,86 +282,27 @@ class InputHistory:
         Returns
         -------
         list of float
-            Length ``channels * (effective order + 1)``, a new list.
+            Length ``2 (effective order + 1)``, a new list.
         """
-        values = self.values
-        n = len(values)
-        if n == 0:
+        if not self.times:
             raise FmuError("input history is empty")
-        v0 = values[0]
-        if n == 1:
-            return list(v0)
-        times = self.times
-        t0, t1 = times[0], times[1]
-        v1 = values[1]
-        d01 = [(a - b) / (t0 - t1) for a, b in zip(v0, v1)]
-        if n == 2:
-            return list(v0) + d01
-        t2 = times[2]
-        v2 = values[2]
-        d12 = [(a - b) / (t1 - t2) for a, b in zip(v1, v2)]
-        d012 = [(a - b) / (t0 - t2) for a, b in zip(d01, d12)]
-        a1 = t1 - t0
-        # Newton form p(tau) = v0 + d01 tau + d012 tau (tau - a1), expanded in powers of tau
-        return list(v0) + [d - e * a1 for d, e in zip(d01, d012)] + d012
+        return extrapolation_coefficients(self.times, self.values)
 
     def push_coefficients(self, t, values):
-        """:meth:`push` then :meth:`coefficients` (the hot path of a doStep; unrolled for 2 inputs)."""
-        order = self.order
-        if order == 0:
-            self.times = [t]
-            self.values = [tuple(values)]
-            return list(values)
-        if self.channels != 2:
-            self.push(t, values)
-            return self.coefficients()
-        a0, b0 = values
-        times, past = self.times, self.values
-        if times and times[0] == t:
-            past[0] = (a0, b0)
-        else:
-            times.insert(0, t)
-            past.insert(0, (a0, b0))
-            if len(times) > order + 1:
-                times.pop()
-                past.pop()
-        n = len(times)
-        if n == 1:
-            return [a0, b0]
-        t1 = times[1]
-        a1, b1 = past[1]
-        r01 = 1.0 / (t - t1)
-        da, db = (a0 - a1) * r01, (b0 - b1) * r01
-        if n == 2:
-            return [a0, b0, da, db]
-        t2 = times[2]
-        a2, b2 = past[2]
-        r12 = 1.0 / (t1 - t2)
-        r02 = 1.0 / (t - t2)
-        dda = (da - (a1 - a2) * r12) * r02
-        ddb = (db - (b1 - b2) * r12) * r02
-        s = t1 - t
-        # Newton form p(tau) = v0 + d01 tau + d012 tau (tau - s), expanded in powers of tau
-        return [a0, b0, da - dda * s, db - ddb * s, dda, ddb]
+        """:meth:`push` then :meth:`coefficients` (the hot path of a doStep)."""
+        self.push(t, values)
+        return extrapolation_coefficients(self.times, self.values)
 
     def evaluate(self, coefficients, tau):
         """Evaluate coefficients from :meth:`coefficients` at local time ``tau``."""
-        m = self.channels
-        if m == 2:
-            n = len(coefficients)
-            if n == 6:
-                a0, b0, a1, b1, a2, b2 = coefficients
-                return [a0 + tau * (a1 + tau * a2), b0 + tau * (b1 + tau * b2)]
-            if n == 4:
-                a0, b0, a1, b1 = coefficients
-                return [a0 + tau * a1, b0 + tau * b1]
-        result = list(coefficients[:m])
-        power = 1.0
-        for k in range(1, len(coefficients) // m):
-            power *= tau
-            for i in range(m):
-                result[i] += coefficients[k * m + i] * power
-        return result
+        n = len(coefficients)
+        if n == 6:
+            a0, b0, a1, b1, a2, b2 = coefficients
+            return [a0 + tau * (a1 + tau * a2), b0 + tau * (b1 + tau * b2)]
+        if n == 4:
+            a0, b0, a1, b1 = coefficients
+            return [a0 + tau * a1, b0 + tau * b1]
+        return list(coefficients)
 
     def to_json(self):
         return {"times": list(self.times), "values": [list(v) for v in self.values]}
@@ -510,16 +460,9 @@ class CosimSlave(Fmi2Slave):
     def _model_description_element(self, guid):
         name = type(self).__name__
         try:
-            from importlib.metadata import PackageNotFoundError, version
-
-            try:
-                package_version = version("planar-arm-cosim")
-            except PackageNotFoundError:
-                package_version = "unknown"
-        except ImportError:  # pragma: no cover
+            package_version = version("planar-arm-cosim")
+        except PackageNotFoundError:
             package_version = "unknown"
-        from pythonfmu import __version__ as pythonfmu_version
-
         root = Element(
             "fmiModelDescription",
             {

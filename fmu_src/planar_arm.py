@@ -4,7 +4,7 @@ Eqs. II.2.1-II.2.5 and II.3.3, integrated by classical RK4 (``plant_fmu.dynamics
 in ``ceil(h / max_substep)`` equal substeps per communication step, with the drive angles integrated
 exactly for the held or extrapolated input polynomial. With the default ``max_substep`` (measured by
 ``plant_fmu.accuracy``) the angle error stays below 1e-6 rad per simulated second whatever the
-communication step. Built by ``cosim.build`` with pythonfmu; module name unique across our FMUs.
+communication step. Built by ``cosim.fmi.build`` with pythonfmu; module name unique across our FMUs.
 """
 import armcosim_arm_common as arm
 import armcosim_fmi_support as fmi
@@ -14,7 +14,10 @@ from plant_fmu.dynamics import DEFAULT_MAX_SUBSTEP, TORQUE_MODELS, make_rk4_step
 class PlanarArm(arm.ArmSlave):
     MODEL_DESCRIPTION = (
         "Nonlinear two-link planar arm driven by two stepper motors (Doustmohammadi 1991, Ch. II); "
-        "RK4 substeps inside each communication step"
+        "RK4 substeps inside each communication step. With PolePlacementController set "
+        "input_extrapolation_order = 2 here and in the controller, and its u_path_extrapolation_order "
+        "= 2 (see the controller's description); with a sampled controller that holds its output "
+        "(DigitalPolePlacementController) keep the default 0."
     )
     VARIABLES = arm.plant_variables(
         extra_parameters=(
@@ -65,9 +68,6 @@ class PlanarArm(arm.ArmSlave):
 
     def absolute_state(self):
         return self._x
-
-    def torques(self, th1, th2, x5, x6):
-        return self._torques(self._x)
 
     def hidden_state(self):
         return {"x": list(self._x), "history": self._history.to_json()}

@@ -18,7 +18,9 @@ from plant_fmu.linearization import linearize
 class PlanarArmLinear(arm.ArmSlave):
     MODEL_DESCRIPTION = (
         "Two-link planar arm with stepper drives linearised at its initial angles "
-        "(Doustmohammadi 1991, Eqs. II.3.6-II.3.12), integrated exactly per communication step"
+        "(Doustmohammadi 1991, Eqs. II.3.6-II.3.12), integrated exactly per communication step. "
+        "Coupling settings as PlanarArm's: input_extrapolation_order = 2 with PolePlacementController "
+        "(and its u_path_extrapolation_order = 2), the default 0 with DigitalPolePlacementController."
     )
     VARIABLES = arm.plant_variables()
 

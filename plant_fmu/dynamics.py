@@ -44,6 +44,9 @@ TORQUE_MODELS = ("linear", "saturated")
 #: ``advance`` call of one substep, ~2.5 us per substep in longer calls (~0.5 us more saturated).
 DEFAULT_MAX_SUBSTEP = 5e-4
 
+#: The end of the stepper's linear range (Fig. II.2): 45 electrical degrees of torque angle [rad(el)].
+SLIP_ANGLE = math.pi / 4.0
+
 #: With ``torque_model="saturated"``, a substep in which the torque crosses a kink of the plateau
 #: characteristic is redone as this many substeps.
 KINK_REFINEMENT = 16
@@ -188,10 +191,85 @@ def joint_torques(state, params=TABLE_II_1, torque_model="linear"):
 
 
 def _torques(x, params, torque_model):
-    tau = params.ktau * np.array([x[4] - x[0], x[5] - x[1]])  # Fig. II.1
+    return stepper_torque(np.array([x[4] - x[0], x[5] - x[1]]), params, torque_model)
+
+
+def stepper_torque(lag, params=TABLE_II_1, torque_model="linear"):
+    """The stepper torque law: joint torque for a drive that leads its joint by ``lag`` (Figs. II.1-II.2).
+
+    The one definition of the law; :func:`make_torque_function` is its plain-float form for the
+    FMUs' inner loops (``tests/plant_fmu/test_dynamics.py`` checks that the two agree).
+
+    Parameters
+    ----------
+    lag : float or array_like
+        ``x5 - theta1`` (or ``x6 - theta2``) [rad, at the joint].
+    params : ArmParameters, optional
+        ``ktau`` and ``tau_max`` (default Table II.1).
+    torque_model : {"linear", "saturated"}, optional
+        ``"linear"``: ``ktau lag``, the thesis' model (Fig. II.1); ``"saturated"``: the same, clipped
+        at ``+-tau_max`` (the plateau reading of Fig. II.2).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        [N.m].
+
+    Examples
+    --------
+    >>> round(float(stepper_torque(0.001)), 4), float(stepper_torque(1.0, torque_model="saturated"))
+    (0.9492, 4.3)
+    """
+    tau = params.ktau * lag  # Fig. II.1
     if torque_model == "saturated":
         tau = np.clip(tau, -params.tau_max, params.tau_max)  # plateau of Fig. II.2
     return tau
+
+
+def torque_angle(lag, params=TABLE_II_1):
+    """The stepper's electrical torque angle for a drive lag [rad(el)] (Fig. II.2).
+
+    The linear branch of Fig. II.2 reaches ``tau_max`` at 45 electrical degrees, so the torque angle
+    is ``(pi/4) ktau lag / tau_max`` whatever the torque model: it measures how far the rotor lags
+    its field, the quantity the thesis' slip criterion bounds (:func:`slipping`).
+
+    Parameters
+    ----------
+    lag : float or array_like
+        ``x5 - theta1`` (or ``x6 - theta2``) [rad].
+    params : ArmParameters, optional
+
+    Returns
+    -------
+    float or numpy.ndarray
+        [rad(el)].
+
+    Examples
+    --------
+    >>> round(math.degrees(torque_angle(4.3 / 949.2)), 9)
+    45.0
+    """
+    return SLIP_ANGLE * params.ktau * lag / params.tau_max
+
+
+def slipping(angle):
+    """The thesis' slip criterion (Fig. II.2, Section II.1): ``|torque angle| > 45 deg(el)``.
+
+    Parameters
+    ----------
+    angle : float or array_like
+        Electrical torque angle(s) [rad(el)] (:func:`torque_angle`).
+
+    Returns
+    -------
+    bool or numpy.ndarray of bool
+
+    Examples
+    --------
+    >>> slipping(math.radians(44.9)), slipping(math.radians(-45.1))
+    (False, True)
+    """
+    return abs(angle) > SLIP_ANGLE
 
 
 def electrical_torque_angle(tau, params=TABLE_II_1):
@@ -217,7 +295,7 @@ def electrical_torque_angle(tau, params=TABLE_II_1):
     >>> round(math.degrees(electrical_torque_angle(4.3)), 12)
     45.0
     """
-    return (math.pi / 4.0) * np.asarray(tau, dtype=float) / params.tau_max
+    return SLIP_ANGLE * np.asarray(tau, dtype=float) / params.tau_max
 
 
 def state_derivative(state, u, params=TABLE_II_1, torque_model="linear"):
@@ -274,15 +352,64 @@ def state_derivative(state, u, params=TABLE_II_1, torque_model="linear"):
     )
 
 
-def make_torque_function(params=TABLE_II_1, torque_model="linear"):
-    """Fast joint torques in plain Python floats, for FMU outputs.
+def make_stepper_torque_law(params=TABLE_II_1, torque_model="linear"):
+    """:func:`stepper_torque` in plain Python floats, for both joints at once.
+
+    The form of the law that the FMUs' inner loops call (numpy's ~1 us per call on scalars would
+    cost more than the arithmetic); ``tests/plant_fmu/test_dynamics.py`` checks that it agrees with
+    :func:`stepper_torque`.
 
     Parameters
     ----------
     params : ArmParameters, optional
         Arm constants (default Table II.1).
     torque_model : {"linear", "saturated"}, optional
-        See :func:`joint_torques`.
+        See :func:`stepper_torque`.
+
+    Returns
+    -------
+    callable
+        ``law(lag1, lag2) -> (tau1, tau2)`` [rad] -> [N.m]; no validation.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``torque_model``.
+
+    Examples
+    --------
+    >>> law = make_stepper_torque_law(torque_model="saturated")
+    >>> [round(t, 4) for t in law(0.001, -1.0)]
+    [0.9492, -4.3]
+    """
+    _check_torque_model(torque_model)
+    ktau, tmax = params.ktau, params.tau_max
+    if torque_model == "linear":
+
+        def law(lag1, lag2):
+            return ktau * lag1, ktau * lag2  # Fig. II.1
+
+    else:
+
+        def law(lag1, lag2):
+            t1 = ktau * lag1
+            t2 = ktau * lag2
+            t1 = tmax if t1 > tmax else (-tmax if t1 < -tmax else t1)  # plateau of Fig. II.2
+            t2 = tmax if t2 > tmax else (-tmax if t2 < -tmax else t2)
+            return t1, t2
+
+    return law
+
+
+def make_torque_function(params=TABLE_II_1, torque_model="linear"):
+    """Fast joint torques of a state in plain Python floats, for FMU outputs.
+
+    Parameters
+    ----------
+    params : ArmParameters, optional
+        Arm constants (default Table II.1).
+    torque_model : {"linear", "saturated"}, optional
+        See :func:`stepper_torque`.
 
     Returns
     -------
@@ -300,21 +427,10 @@ def make_torque_function(params=TABLE_II_1, torque_model="linear"):
     >>> [round(t, 4) for t in torques((0.0, 0.0, 0.0, 0.0, 0.0, -0.001))]
     [0.0, -0.9492]
     """
-    _check_torque_model(torque_model)
-    ktau, tmax = params.ktau, params.tau_max
-    if torque_model == "linear":
+    law = make_stepper_torque_law(params, torque_model)
 
-        def torques(state):
-            return ktau * (state[4] - state[0]), ktau * (state[5] - state[1])
-
-    else:
-
-        def torques(state):
-            t1 = ktau * (state[4] - state[0])
-            t2 = ktau * (state[5] - state[1])
-            t1 = tmax if t1 > tmax else (-tmax if t1 < -tmax else t1)
-            t2 = tmax if t2 > tmax else (-tmax if t2 < -tmax else t2)
-            return t1, t2
+    def torques(state):
+        return law(state[4] - state[0], state[5] - state[1])
 
     return torques
 
@@ -365,7 +481,7 @@ def make_rk4_stepper(params=TABLE_II_1, torque_model="linear"):
     """
     _check_torque_model(torque_model)
     k1, k2, k3 = params.k1, params.k2, params.k3
-    kf, kv, ktau, tmax = params.kf, params.kv, params.ktau, params.tau_max
+    kf, kv, tmax = params.kf, params.kv, params.tau_max
     k23 = k2 * k3 - k3 * k3  # Eq. II.2.6: det = k2 k3 - k3^2 - k1^2 cos^2(theta2)
     k1sq = k1 * k1
     two_k1 = 2.0 * k1
@@ -373,34 +489,25 @@ def make_rk4_stepper(params=TABLE_II_1, torque_model="linear"):
     refine = KINK_REFINEMENT
     cos, sin, ceil, isfinite = math.cos, math.sin, math.ceil, math.isfinite
 
+    law = make_stepper_torque_law(params, torque_model)
+
     def accel(th1, th2, w1, w2, p1, p2):
+        # Eqs. II.2.3-II.2.5 with the stepper torques of the drive angles p1, p2 (Fig. II.1)
+        t1, t2 = law(p1 - th1, p2 - th2)
         c = cos(th2)
         ks = k1 * sin(th2)
         a2 = k3 + k1 * c  # Eq. II.2.4
-        a4 = ktau * (p1 - th1) + ks * w2 * (w2 + 2.0 * w1) - kf * w1
-        a5 = ktau * (p2 - th2) - ks * w1 * w1 - kf * w2
+        a4 = t1 + ks * w2 * (w2 + 2.0 * w1) - kf * w1
+        a5 = t2 - ks * w1 * w1 - kf * w2
         inv = 1.0 / (k23 - k1sq * c * c)
         return (k3 * a4 - a2 * a5) * inv, ((k2 + two_k1 * c) * a5 - a2 * a4) * inv  # II.2.5
 
     def accel_saturated(th1, th2, w1, w2, p1, p2):
         # also returns which plateau each torque is on (-1, 0, +1), coded t1 + 3 t2
+        t1, t2 = law(p1 - th1, p2 - th2)
+        code = (t1 >= tmax) - (t1 <= -tmax) + 3 * ((t2 >= tmax) - (t2 <= -tmax))
         c = cos(th2)
         ks = k1 * sin(th2)
-        t1 = ktau * (p1 - th1)
-        t2 = ktau * (p2 - th2)
-        code = 0
-        if t1 > tmax:  # Fig. II.2 plateau
-            t1 = tmax
-            code = 1
-        elif t1 < -tmax:
-            t1 = -tmax
-            code = -1
-        if t2 > tmax:
-            t2 = tmax
-            code += 3
-        elif t2 < -tmax:
-            t2 = -tmax
-            code -= 3
         a2 = k3 + k1 * c  # Eq. II.2.4
         a4 = t1 + ks * w2 * (w2 + 2.0 * w1) - kf * w1
         a5 = t2 - ks * w1 * w1 - kf * w2

@@ -206,5 +206,5 @@ class ArmParameters:
 
 
 #: The laboratory arm of Table II.1 (kv = 34.2 rad/(V.s): Tables V.1, V.6, V.7 were made with it;
-#: Tables V.2-V.5 evidently with kv = 0.684, see NOTES.md).
+#: Tables V.2-V.5 evidently with kv = 0.684: cosim/thesis/data/README.md, kv).
 TABLE_II_1 = ArmParameters()

@@ -1,7 +1,7 @@
 """Fixtures shared by the test packages."""
 import pytest
 
-from cosim.build import build_fmus
+from cosim.fmi.build import build_fmus
 
 
 @pytest.fixture(scope="session")

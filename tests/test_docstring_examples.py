@@ -17,10 +17,14 @@ MODULES = [
     "plant_fmu.dynamics",
     "plant_fmu.linearization",
     "plant_fmu.kinematics",
-    "cosim.master",
-    "cosim.coupling",
-    "cosim.signals",
-    "cosim.metrics",
+    "cosim.errors",
+    "cosim.fmi.system",
+    "cosim.fmi.master",
+    "cosim.analysis.coupling",
+    "cosim.analysis.reference",
+    "cosim.thesis.printed",
+    "cosim.thesis.signals",
+    "cosim.thesis.metrics",
 ]
 
 

@@ -1,7 +1,5 @@
 """The arm's decoupled design (Ch. IV, App. D-E) against Tables V.1-V.7 and the decoupled T_c(s)."""
-import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,37 +7,18 @@ import pytest
 from controller_fmu import InvalidPoleSetError, THESIS_POLES, manipulator_design, structure_theorem
 from controller_fmu import polynomial_matrix as pm
 from controller_fmu.manipulator import manipulator_factorisation
+from cosim.thesis.printed import printed_tables, read_table
 from plant_fmu.linearization import linear_coefficients, linearize
 from plant_fmu.parameters import TABLE_II_1
 
-TABLES = json.loads((Path(__file__).parents[1] / "data" / "thesis_tables.json").read_text())
+TABLES = printed_tables()
 TABLE_V7_POLES = (-3.2 - 0.2j, -3.2 + 0.2j, -90.0, -3.0 - 1.0j, -3.0 + 1.0j, -80.0)
 G_NAMES = ("g11", "g12", "g21", "g22")
 
 
-def _expected_sigma(table):
-    """The printed sigmas with the documented OCR readings applied; None where illegible."""
-    expected = list(table["sigma"])
-    for note in table.get("ocr_notes", []):
-        symbol = note["symbol"]
-        if symbol.startswith("sigma"):
-            expected[int(symbol[5:])] = note["reading"]
-    return expected
-
-
-def _poles(table):
-    """The printed poles with the documented OCR readings applied (a lost minus, -900 for -90)."""
-    poles = [complex(re, im) for re, im in table["poles"]]
-    for note in table.get("ocr_notes", []):
-        if note["symbol"].startswith("p_d"):
-            re, im = note["reading"]
-            poles[int(note["symbol"][3:]) - 1] = complex(re, im)
-    return poles
-
-
 def _design_for(name):
     table = TABLES[name]
-    poles = _poles(table)
+    _, _, poles = read_table(table)
     return manipulator_design(math.radians(table["theta2_deg"]), poles=poles, kv=table["kv"])
 
 
@@ -52,7 +31,7 @@ def test_printed_gains_and_sigmas(name):
         design.G.ravel(), [table["g"][k] for k in G_NAMES], rtol=5e-3, atol=5e-4
     )
     np.testing.assert_allclose(design.q, [table["q"][f"q{i}"] for i in range(4)], rtol=1e-12)
-    expected = _expected_sigma(table)
+    _, expected, _ = read_table(table)
     legible = [i for i, value in enumerate(expected) if value is not None]
     assert len(legible) >= 34, "too few legible sigmas to call the table reproduced"
     # 0.5 % of the magnitude of the terms each sigma sums (Eq. IV.2.11): where nothing cancels this
@@ -85,7 +64,7 @@ def _sigma_term_magnitudes(design):
 
 
 def test_tables_V2_to_V5_were_computed_with_kv_0_684():
-    # NOTES.md: with kv = 34.2 every g and every 1/kv-scaled sigma is 50x off from the print
+    # with kv = 34.2 every g and every 1/kv-scaled sigma is 50x off from the print (data/README.md, kv)
     table = TABLES["V.2"]
     design = manipulator_design(math.radians(30.0), kv=34.2)
     np.testing.assert_allclose(design.G[0, 0] * 50, table["g"]["g11"], rtol=5e-3)

@@ -1,10 +1,10 @@
-"""cosim.build: deterministic archives, the bundled packages, name checking."""
+"""cosim.fmi.build: deterministic archives, the bundled packages, name checking."""
 import hashlib
 import zipfile
 
 import pytest
 
-from cosim.build import FMU_NAMES, build_fmus
+from cosim.fmi.build import FMU_NAMES, build_fmus
 
 
 def test_build_is_deterministic(tmp_path, fmu_paths):

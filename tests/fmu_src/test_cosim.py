@@ -72,5 +72,5 @@ def test_jacobi_coupling_follows_the_continuous_loop(new_instance):
         x = E[:n, :n] @ x + E[:n, n:] @ np.array(v)
     reference = np.array(reference)
     deviation = math.degrees(np.max(np.abs(ys - reference)))
-    assert deviation < 5e-3  # deg (NOTES.md: ~1e-3 deg at h = 0.25 ms)
+    assert deviation < 5e-3  # deg (~1e-3 deg at h = 0.25 ms: cosim.thesis.experiments' docstring)
     assert abs(math.degrees(ys[-1, 0]) - 10.0) < 0.2

@@ -2,7 +2,7 @@
 
 pythonfmu 0.7.0 turns every Python exception of a slave into fmi2Fatal -- a Python slave cannot
 return fmi2Error -- so that is the status asserted here; if a pythonfmu release changes it, these
-tests fail loudly (NOTES.md: pin what you depend on).
+tests fail loudly (the project pins what it works around).
 """
 import math
 

@@ -9,7 +9,8 @@ from fmpy.validation import validate_fmu
 NAMES = ("PlanarArm", "PlanarArmLinear", "PolePlacementController")
 
 PLANT_INPUTS = ["u1", "u2"]
-PLANT_OUTPUTS = ["theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "x_tip", "y_tip", "slip"]
+PLANT_OUTPUTS = ["theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "dtheta_e1", "dtheta_e2", "x_tip", "y_tip",
+                 "slip"]
 PLANT_PARAMETERS = ["theta1_0", "theta2_0", "m1", "m2", "I1", "I2", "lc1", "lc2", "l1", "l2", "kf", "kv",
                     "ktau", "tau_max", "input_extrapolation_order"]
 POLES = [f"p{i}_{part}" for i in range(1, 7) for part in ("re", "im")]

@@ -48,7 +48,7 @@ def reference_run(x0, times, samples, h, order, params, torque_model="linear"):
 
 def fmu_run(instance, times, samples, h):
     outputs = []
-    names = ["theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "x_tip", "y_tip"]
+    names = ["theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "x_tip", "y_tip", "dtheta_e1", "dtheta_e2"]
     outputs.append(instance.get_reals(names) + [instance.get("slip")])
     for t, (u1, u2) in zip(times, samples):
         instance.set(u1=u1, u2=u2)
@@ -80,9 +80,12 @@ def test_planar_arm_agrees_with_solve_ivp(new_instance, order, h, torque_model, 
     assert np.max(np.abs(out[:, 4:6] - tau)) < 1e-6 * params.ktau
     tip = np.array([forward_kinematics(a, b, params) for a, b in ref[:, :2]])
     assert np.max(np.abs(out[:, 6:8] - tip)) < 2e-6
+    # Fig. II.2: 45 electrical degrees where the linear spring reaches tau_max, whatever the model
+    angle = (np.pi / 4) * spring / params.tau_max
+    assert np.max(np.abs(out[:, 8:10] - angle)) < 1e-6 * params.ktau * (np.pi / 4) / params.tau_max
     slip = np.any(np.abs(spring) > params.tau_max, axis=1)
     clear = np.all(np.abs(np.abs(spring) - params.tau_max) > 0.01 * params.tau_max, axis=1)
-    assert np.array_equal(out[clear, 8].astype(bool), slip[clear])
+    assert np.array_equal(out[clear, 10].astype(bool), slip[clear])
     if torque_model:
         assert slip.any()  # the saturated case does reach the plateau
     assert arm.get("theta1") != THETA0[0]

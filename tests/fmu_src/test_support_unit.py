@@ -12,9 +12,8 @@ support = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(support)
 
 
-@pytest.mark.parametrize("channels", [2, 3])
 @pytest.mark.parametrize("order", [0, 1, 2])
-def test_input_history_is_the_interpolating_polynomial(order, channels):
+def test_input_history_is_the_interpolating_polynomial(order, channels=2):
     rng = np.random.default_rng(order * 10 + channels)
     history = support.InputHistory(channels, order)
     times = np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 8))
@@ -32,6 +31,28 @@ def test_input_history_is_the_interpolating_polynomial(order, channels):
         tau = 7e-4
         np.testing.assert_allclose(
             history.evaluate(coefficients, tau), [P.polyval(tau, got[:, i]) for i in range(channels)], rtol=1e-12)
+
+
+def test_input_history_holds_pairs_only():
+    with pytest.raises(support.FmuError, match="pair"):
+        support.InputHistory(3, 1)
+
+
+def test_the_fmus_history_and_the_coupling_analysis_extrapolate_alike():
+    """Both come from controller_fmu.discretization.extrapolation_coefficients; checked here at run
+    time, for equal steps h, against the weights the coupling analysis uses."""
+    from cosim.analysis.coupling import extrapolation_weights
+
+    h = 2.5e-4
+    rng = np.random.default_rng(7)
+    samples = rng.normal(size=(3, 2))
+    for order in (0, 1, 2):
+        history = support.InputHistory(2, order)
+        for k in range(3):
+            coefficients = history.push_coefficients(k * h, tuple(samples[k]))
+        newest_first = samples[::-1]
+        expected = extrapolation_weights(order, h) @ newest_first
+        np.testing.assert_allclose(np.array(coefficients).reshape(order + 1, 2), expected, rtol=1e-12, atol=1e-9)
 
 
 def test_input_history_state_round_trip():

@@ -1,0 +1,16 @@
+"""FMI tooling that knows nothing of the arm.
+
+* :mod:`~cosim.fmi.system` -- a coupled system described declaratively (components, connections,
+  external inputs) and checked against the FMUs' model descriptions;
+* :mod:`~cosim.fmi.adapter` -- one status-checked FMU instance that owns every raw FMI call;
+* :mod:`~cosim.fmi.master` -- our Jacobi co-simulation master;
+* :mod:`~cosim.fmi.container` -- the system as one FMU (FMPy's container FMU);
+* :mod:`~cosim.fmi.ssp` -- the system as an SSP 1.0 archive;
+* :mod:`~cosim.fmi.engines` -- the SSP archive run in Ecos or libcosim behind one runner interface;
+* :mod:`~cosim.fmi.results` -- results as numpy structured arrays, CSV with SI units;
+* :mod:`~cosim.fmi.build` -- building this project's pythonfmu FMUs;
+* :mod:`~cosim.fmi.archive` -- reproducible zip archives.
+
+Imports point down only: to ``plant_fmu``, ``controller_fmu`` and ``cosim.errors``, never to
+``cosim.analysis``, ``cosim.thesis`` or ``cosim.cli``.
+"""

@@ -1,0 +1,229 @@
+"""One FMI 2.0 co-simulation instance behind a status-checked interface.
+
+:class:`FmuInstance` owns every FMI call this project makes on an FMU: the lifecycle through fmpy's
+:class:`fmpy.fmi2.FMU2Slave` (instantiate, set up, initialise, terminate, free) and the hot calls of
+a co-simulation step (``fmi2DoStep``, ``fmi2GetReal``, ``fmi2SetReal``) straight through the FMU's
+shared library with prebuilt ctypes arrays (one Python call each, no per-call conversion).
+
+Every call's status is checked. A status above fmi2Warning raises :class:`~cosim.errors.CoSimulationError`
+naming the FMU, the call and the reason the FMU logged (an FMU says *why* only through its logger,
+so instances are created with logging on). After fmi2Error an instance may only be freed; after
+fmi2Fatal no further call at all is made on it (FMI 2.0, section 2.1.3): :meth:`FmuInstance.free`
+then only releases our side. pythonfmu 0.7.0 turns every exception of a Python slave into
+fmi2Fatal, so a refused input of our pythonfmu FMUs ends its instance this way.
+"""
+import math
+import shutil
+import tempfile
+from pathlib import Path
+
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference
+from fmpy.fmi2 import defaultCallbacks
+
+from cosim.errors import CoSimulationError, InputError, UnknownVariableError
+
+__all__ = ["FMI2_OK", "FMI2_WARNING", "FMI2_ERROR", "FMI2_FATAL", "FmuInstance", "RealAccessor"]
+
+FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = 0, 1, 2, 3, 4
+_STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
+
+
+class RealAccessor:
+    """Prebuilt ctypes arrays for a fixed list of Real variables of one instance.
+
+    Attributes
+    ----------
+    names : tuple of str
+    references : ctypes array of fmi2ValueReference
+    values : ctypes array of fmi2Real
+        Filled by :meth:`FmuInstance.get_reals`, read by :meth:`FmuInstance.set_reals`.
+    """
+
+    __slots__ = ("names", "references", "values", "count")
+
+    def __init__(self, names, references):
+        self.names = tuple(names)
+        self.count = len(references)
+        self.references = (fmi2ValueReference * self.count)(*references)
+        self.values = (fmi2Real * self.count)()
+
+
+class FmuInstance:
+    """A co-simulation FMU, extracted and loaded, with an explicit, status-checked lifecycle.
+
+    Parameters
+    ----------
+    name : str
+        Instance name (also the name in error messages).
+    fmu : path-like
+        The ``.fmu`` archive.
+    directory : path-like, optional
+        Where to extract it; default a fresh temporary folder, removed by :meth:`free`.
+
+    Examples
+    --------
+    >>> unit = FmuInstance("plant", "PlanarArm.fmu")                # doctest: +SKIP
+    >>> unit.instantiate(); unit.setup_experiment(0.0, 1.0)          # doctest: +SKIP
+    >>> unit.enter_initialization_mode(); unit.exit_initialization_mode()  # doctest: +SKIP
+    >>> theta = unit.real_accessor(["theta1"]); unit.do_step(0.0, 1e-3)    # doctest: +SKIP
+    >>> unit.get_reals(theta)[0]; unit.terminate(); unit.free()      # doctest: +SKIP
+    """
+
+    def __init__(self, name, fmu, directory=None):
+        self.name = name
+        self.messages = []  # (status, text) as the FMU logged them
+        self._owned_directory = directory is None
+        self._directory = Path(tempfile.mkdtemp(prefix="armcosim-") if directory is None else directory)
+        unzip = extract(str(fmu), unzipdir=str(self._directory))
+        self.description = read_model_description(unzip)
+        if self.description.coSimulation is None:
+            raise InputError(f"{name}: {Path(fmu).name} is not a co-simulation FMU")
+        self.variables = {v.name: v for v in self.description.modelVariables}
+        self._slave = FMU2Slave(
+            guid=self.description.guid,
+            unzipDirectory=unzip,
+            modelIdentifier=self.description.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self._logger = fmi2CallbackLoggerTYPE(self._log)  # kept alive as long as the instance
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = self._logger
+        self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        self._callbacks.freeMemory = defaultCallbacks.freeMemory
+        library = self._slave.dll
+        self._do_step = library.fmi2DoStep
+        self._get_real = library.fmi2GetReal
+        self._set_real = library.fmi2SetReal
+        self._component = None
+        self.status = None  # the worst status seen: None, or FMI2_ERROR / FMI2_FATAL after a failure
+        self.instantiated = False
+
+    # -- logging and failures ------------------------------------------------------------------
+
+    def _log(self, environment, instance, status, category, message):
+        self.messages.append((int(status), message.decode("utf-8", "replace") if message else ""))
+
+    def reason(self):
+        """The FMU's last logged error (else warning), as it said why a call failed; or ``""``."""
+        errors = [text for status, text in self.messages if status >= FMI2_ERROR]
+        warnings = [text for status, text in self.messages if status == FMI2_WARNING]
+        return (errors or warnings or [""])[-1]
+
+    def _fail(self, call, status, detail=""):
+        """Record the failed status and raise with the FMU's own reason; never call the FMU again
+        to find out (after fmi2Fatal that is forbidden)."""
+        self.status = max(self.status or 0, int(status))
+        name = _STATUS_NAMES[status] if 0 <= status < len(_STATUS_NAMES) else f"status {status}"
+        reason = self.reason()
+        raise CoSimulationError(
+            f"{self.name}: {call}{detail} returned {name}" + (f" ({reason})" if reason else "")
+        )
+
+    def _check_usable(self, call):
+        if self.status is not None:
+            raise CoSimulationError(
+                f"{self.name}: {call} not made: the instance already returned {_STATUS_NAMES[self.status]}"
+            )
+
+    def _lifecycle(self, call, method, *args, **kwargs):
+        self._check_usable(call)
+        try:
+            return method(*args, **kwargs)
+        except FMICallException as error:
+            self._fail(call, error.status)
+
+    # -- variables -----------------------------------------------------------------------------
+
+    def variable(self, name):
+        """The fmpy ModelVariable called ``name``."""
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise UnknownVariableError(
+                f"{self.name} has no variable {name!r}; known: {', '.join(sorted(self.variables))}"
+            ) from None
+
+    def real_accessor(self, names):
+        """A :class:`RealAccessor` for these Real variables."""
+        problems = []
+        references = []
+        for name in names:
+            if name not in self.variables:
+                problems.append(f"{self.name} has no variable {name!r}")
+            elif self.variables[name].type != "Real":
+                problems.append(f"{self.name}.{name} is a {self.variables[name].type} variable, not Real")
+            else:
+                references.append(self.variables[name].valueReference)
+        if problems:
+            raise UnknownVariableError(problems)
+        return RealAccessor(names, references)
+
+    # -- lifecycle -----------------------------------------------------------------------------
+
+    def instantiate(self, logging=True):
+        """fmi2Instantiate (logging on: the FMU's reasons for a failure reach :attr:`messages`)."""
+        self._lifecycle("fmi2Instantiate", self._slave.instantiate, callbacks=self._callbacks, loggingOn=logging)
+        self._component = self._slave.component
+        self.instantiated = True
+
+    def setup_experiment(self, start_time, stop_time=None):
+        self._lifecycle("fmi2SetupExperiment", self._slave.setupExperiment, startTime=start_time, stopTime=stop_time)
+
+    def enter_initialization_mode(self):
+        self._lifecycle("fmi2EnterInitializationMode", self._slave.enterInitializationMode)
+
+    def exit_initialization_mode(self):
+        self._lifecycle("fmi2ExitInitializationMode", self._slave.exitInitializationMode)
+
+    def set_start_value(self, name, value):
+        """Set a parameter or start value of any type before initialisation ends."""
+        variable = self.variable(name)
+        reference = [variable.valueReference]
+        if variable.type == "Real":
+            if not math.isfinite(float(value)):
+                raise InputError(f"{self.name}.{name} must be finite; got {value!r}")
+            self._lifecycle(f"fmi2SetReal({name})", self._slave.setReal, reference, [float(value)])
+        elif variable.type in ("Integer", "Enumeration"):
+            self._lifecycle(f"fmi2SetInteger({name})", self._slave.setInteger, reference, [int(value)])
+        elif variable.type == "Boolean":
+            self._lifecycle(f"fmi2SetBoolean({name})", self._slave.setBoolean, reference, [bool(value)])
+        else:
+            self._lifecycle(f"fmi2SetString({name})", self._slave.setString, reference, [str(value)])
+
+    def terminate(self):
+        self._lifecycle("fmi2Terminate", self._slave.terminate)
+
+    def free(self):
+        """fmi2FreeInstance (skipped after fmi2Fatal), unload the library, remove the extraction."""
+        try:
+            # after fmi2Fatal not even the library is unloaded: its code may still hold the instance
+            if self.instantiated and self.status != FMI2_FATAL:
+                self._slave.freeInstance()
+        finally:
+            self.instantiated = False
+            self._component = None
+            if self._owned_directory:
+                shutil.rmtree(self._directory, ignore_errors=True)
+
+    # -- the hot calls of a step ---------------------------------------------------------------
+
+    def do_step(self, time, step):
+        """fmi2DoStep(time, step, noSetFMUStatePriorToCurrentPoint = true)."""
+        status = self._do_step(self._component, time, step, 1)
+        if status > FMI2_WARNING:
+            self._fail("fmi2DoStep", status, f"(t = {time:.6g} s, h = {step:.3g} s)")
+
+    def get_reals(self, accessor):
+        """fmi2GetReal into ``accessor.values``, which it returns."""
+        status = self._get_real(self._component, accessor.references, accessor.count, accessor.values)
+        if status > FMI2_WARNING:
+            self._fail("fmi2GetReal", status, f"({', '.join(accessor.names)})")
+        return accessor.values
+
+    def set_reals(self, accessor):
+        """fmi2SetReal from ``accessor.values``."""
+        status = self._set_real(self._component, accessor.references, accessor.count, accessor.values)
+        if status > FMI2_WARNING:
+            self._fail("fmi2SetReal", status, f"({', '.join(accessor.names)})")

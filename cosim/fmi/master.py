@@ -1,0 +1,417 @@
+"""A small FMI 2.0 co-simulation master over :class:`cosim.fmi.adapter.FmuInstance`.
+
+The coupled system is described declaratively (:class:`~cosim.fmi.system.SystemDescription`:
+components, connections, external inputs) -- the same description the container and SSP exports
+write. The master follows FMPy's explicit lifecycle (instantiate, set up, initialise, step,
+terminate, free) and steps with the scheme every FMI 2.0 master may use (Jacobi): all FMUs
+``doStep`` from t to t + h, then one pass over the connections (get every source, set every
+target). No ``fmi2GetReal`` follows an ``fmi2SetReal`` without a ``doStep`` in between, except during
+initialisation mode, where the controller's direct feedthrough from y is resolved once
+(Gauss-Seidel order: plant outputs, then controller outputs).
+
+Results are numpy structured arrays with a ``time`` field, FMPy's result style.
+"""
+import math
+
+import numpy as np
+
+from cosim.errors import CoSimulationError, InputError, UnknownVariableError
+
+from .adapter import FmuInstance
+from .system import Component, Connection, SystemDescription, field_names, split_address
+
+__all__ = [
+    "Component",
+    "Connection",
+    "SystemDescription",
+    "CoSimulationError",
+    "Master",
+    "communication_steps",
+]
+
+
+class Master:
+    """Load, connect, initialise and step the FMUs of a :class:`SystemDescription`.
+
+    Parameters
+    ----------
+    system : SystemDescription
+    logging : bool
+        Instantiate the FMUs with logging on; each FMU's messages are kept (:attr:`messages`) and
+        give the reason when a call fails.
+
+    Examples
+    --------
+    >>> master = Master(system)                                  # doctest: +SKIP
+    >>> result = master.simulate(15.0, 5e-4, 1e-2, commands, ["plant.theta1"])   # doctest: +SKIP
+    >>> master.free()                                            # doctest: +SKIP
+    """
+
+    def __init__(self, system, logging=True):
+        self.system = system
+        self._logging = logging
+        self.units = {}
+        try:
+            for component in system.components:
+                self.units[component.name] = FmuInstance(component.name, component.fmu)
+            self._check_description()
+        except BaseException:
+            self.free()
+            raise
+        self._instantiated = False
+
+    @property
+    def messages(self):
+        """Everything the FMUs logged: ``(instance name, status, text)``."""
+        return [(name, status, text) for name, unit in self.units.items() for status, text in unit.messages]
+
+    def _check_description(self):
+        problems = []
+        for connection in self.system.connections:
+            for address in (connection.source, connection.target):
+                component, variable = split_address(address)
+                if component not in self.units:
+                    problems.append(f"connection {address!r}: no component {component!r}")
+                elif variable not in self.units[component].variables:
+                    problems.append(f"connection {address!r}: {component} has no variable {variable!r}")
+        for name, address in self.system.inputs.items():
+            component, variable = split_address(address)
+            if component not in self.units or variable not in self.units[component].variables:
+                problems.append(f"input {name!r} drives {address!r}, which does not exist")
+        for component in self.system.components:
+            for variable in component.start_values:
+                if variable not in self.units[component.name].variables:
+                    problems.append(f"start value for {component.name}.{variable}: no such variable")
+        if problems:
+            raise UnknownVariableError(problems)
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    def instantiate(self):
+        for unit in self.units.values():
+            unit.instantiate(logging=self._logging)
+        self._instantiated = True
+
+    def initialize(self, start_time, stop_time, input_values):
+        """Set up, set start values, resolve the initial exchange, leave initialisation mode."""
+        for unit in self.units.values():
+            unit.setup_experiment(start_time, stop_time)
+        for component in self.system.components:
+            unit = self.units[component.name]
+            for name, value in component.start_values.items():
+                unit.set_start_value(name, value)
+        for unit in self.units.values():
+            unit.enter_initialization_mode()
+        self._set_external(input_values)
+        # Gauss-Seidel once, in initialisation mode (FMI 2.0 allows get of initial unknowns here):
+        # sources in the order of the description's components.
+        for component in self.system.components:
+            self._exchange_from(component.name)
+        for unit in self.units.values():
+            unit.exit_initialization_mode()
+
+    def terminate(self):
+        for unit in self.units.values():
+            unit.terminate()
+
+    def free(self):
+        """Free every instance (those that returned fmi2Fatal are left alone, as FMI requires)."""
+        for unit in self.units.values():
+            unit.free()
+        self.units = {}
+
+    # -- exchange ----------------------------------------------------------------------------
+
+    def _prepare_exchange(self):
+        """Group the connections by source component for one get per FMU per step."""
+        groups = {}
+        for connection in self.system.connections:
+            source_component, source_variable = split_address(connection.source)
+            target_component, target_variable = split_address(connection.target)
+            groups.setdefault(source_component, []).append((source_variable, target_component, target_variable))
+        self._exchange = {}
+        for source_component, entries in groups.items():
+            source = self.units[source_component]
+            accessor = source.real_accessor([entry[0] for entry in entries])
+            targets = {}
+            for index, (_, target_component, target_variable) in enumerate(entries):
+                targets.setdefault(target_component, []).append((index, target_variable))
+            target_accessors = [
+                (self.units[target], [i for i, _ in items], self.units[target].real_accessor([v for _, v in items]))
+                for target, items in targets.items()
+            ]
+            self._exchange[source_component] = (source, accessor, target_accessors)
+        self._external = {}
+        for name, address in self.system.inputs.items():
+            component, variable = split_address(address)
+            self._external[name] = (self.units[component], self.units[component].real_accessor([variable]))
+
+    def _exchange_from(self, source_component):
+        if source_component not in self._exchange:
+            return
+        source, accessor, targets = self._exchange[source_component]
+        values = source.get_reals(accessor)
+        for target, indices, target_accessor in targets:
+            target_values = target_accessor.values
+            for k, index in enumerate(indices):
+                target_values[k] = values[index]
+            target.set_reals(target_accessor)
+
+    def _set_external(self, input_values):
+        for name, value in input_values.items():
+            unit, accessor = self._external[name]
+            if not math.isfinite(value):
+                raise InputError(f"external input {name} is not finite at this step: {value!r}")
+            accessor.values[0] = value
+            unit.set_reals(accessor)
+
+    # -- the run ------------------------------------------------------------------------------
+
+    def simulate(
+        self,
+        stop_time,
+        step_size,
+        output_interval,
+        commands,
+        record,
+        start_time=0.0,
+        writer=None,
+        progress=None,
+        initial_step=None,
+        growth=2.0,
+        breakpoints=(),
+        commands_at="start",
+        fine_output=None,
+    ):
+        """Run the coupled system and return the recorded variables.
+
+        Parameters
+        ----------
+        stop_time : float
+            End of the run [s], > start_time.
+        step_size : float
+            Communication step h [s], > 0; the run takes round((stop - start)/h) steps.
+        output_interval : float
+            Recording interval [s], a whole multiple of ``step_size``.
+        commands : callable
+            ``commands(times) -> {input_name: values}`` for the external inputs (SI units), called
+            once with the array of all communication points (and once with ``[start_time]``).
+        record : sequence of str
+            ``component.variable`` names of Real variables to record.
+        writer : callable, optional
+            Called with each recorded row (a tuple, time first) as it is produced, e.g. a CSV writer.
+        progress : callable, optional
+            Called with the simulated time from time to time.
+        initial_step, growth, breakpoints : optional
+            Refine the start of every transient: after ``start_time`` and after each breakpoint (a
+            time where the commands jump, on the grid of ``step_size``) the communication steps
+            grow geometrically from ``initial_step`` by ``growth`` until they reach ``step_size``,
+            then one filler step re-aligns them with the grid. ``initial_step=None``: fixed steps.
+        fine_output : (interval, duration), optional
+            Also record every ``interval`` seconds during ``duration`` after the start and after
+            each breakpoint (fast transients, e.g. the torque peak after a step), on top of
+            ``output_interval``.
+        commands_at : {"start", "end"}
+            Which value of the external inputs an FMU holds over a step [t, t + h]: ``"start"``
+            v(t), as any FMI master that samples its inputs (FMPy's container, Ecos); ``"end"``
+            v(t + h), for commands known in advance: the compensator's output at t + h then uses
+            v(t + h), as in the continuous loop (v enters u = G v + ... without dynamics).
+
+        Returns
+        -------
+        numpy.ndarray
+            Structured array with ``time`` and one field per recorded variable, named by the
+            variable when that is unique among ``record``, else ``component_variable``.
+
+        Raises
+        ------
+        InputError
+            (a ValueError) for a non-positive or non-finite step, stop time or interval.
+        CoSimulationError
+            When an FMU call fails or a recorded variable is not finite.
+        """
+        problems = []
+        if commands_at not in ("start", "end"):
+            problems.append(f"commands_at must be 'start' or 'end'; got {commands_at!r}")
+        if not (math.isfinite(step_size) and step_size > 0):
+            problems.append(f"step_size must be a positive number of seconds; got {step_size!r}")
+        if not (math.isfinite(stop_time) and stop_time > start_time):
+            problems.append(f"stop_time must be finite and after start_time = {start_time}; got {stop_time!r}")
+        if not (math.isfinite(output_interval) and output_interval > 0):
+            problems.append(f"output_interval must be a positive number of seconds; got {output_interval!r}")
+        if problems:
+            raise InputError(problems)
+        every = int(round(output_interval / step_size))
+        if every < 1 or abs(every * step_size - output_interval) > 1e-9 * output_interval:
+            raise InputError(
+                f"output_interval ({output_interval} s) must be a whole multiple of step_size ({step_size} s)"
+            )
+        if initial_step is not None and not (0 < initial_step <= step_size and growth > 1):
+            raise InputError(
+                f"initial_step must be in (0, step_size] and growth > 1; got {initial_step!r}, {growth!r}"
+            )
+        schedule = communication_steps(start_time, stop_time, step_size, initial_step, growth, breakpoints)
+        if not self._instantiated:
+            self.instantiate()
+        self._prepare_exchange()
+        # The commands for every communication point at once: one vectorised call, not one per step.
+        points = np.array([entry[2 if commands_at == "end" else 0] for entry in schedule])
+        table = {name: np.broadcast_to(np.asarray(values, dtype=float), points.shape) for name, values in commands(points).items()}
+        for name, values in table.items():
+            if name not in self._external:
+                raise UnknownVariableError(f"command {name!r} drives no input; inputs: {sorted(self._external)}")
+            if not np.all(np.isfinite(values)):
+                raise InputError(f"command {name} is not finite at some communication point")
+        initial = {name: float(np.ravel(v)[0]) for name, v in commands(np.array([start_time])).items()}
+        self.initialize(start_time, stop_time, initial)
+        recorders = self._recorders(record)
+        names = field_names(record)
+        rows = []
+        row = self._record(start_time, recorders)
+        rows.append(row)
+        if writer is not None:
+            writer(row)
+        do_steps = [unit.do_step for unit in self.units.values()]
+        gets = [(source.get_reals, accessor) for source, accessor, _ in self._exchange.values()]
+        sets = [
+            (accessor.values, [(target.set_reals, target_accessor, target_accessor.values, indices)
+                               for target, indices, target_accessor in targets])
+            for _, accessor, targets in self._exchange.values()
+        ]
+        external = self._external_groups(table)
+        output_times = _output_times(start_time, stop_time, output_interval, breakpoints, fine_output)
+        next_index = 1
+        next_output = output_times[1] if len(output_times) > 1 else math.inf
+        tolerance = 1e-9 * step_size
+        for k, (time, step, end) in enumerate(schedule):
+            # External inputs for this step: v(t) or, known in advance, v(t + h) (see commands_at).
+            for set_reals, accessor, columns in external:
+                values = accessor.values
+                for j, column in enumerate(columns):
+                    values[j] = column[k]
+                set_reals(accessor)
+            for do_step in do_steps:
+                do_step(time, step)
+            # Record before anything is set: an output read after an input was set would reflect
+            # the new input (direct feedthrough), and the controller's K(s)u path uses the u read.
+            if end >= next_output - tolerance or end >= stop_time - tolerance:
+                row = self._record(end, recorders)
+                rows.append(row)
+                while next_index < len(output_times) and output_times[next_index] <= end + tolerance:
+                    next_index += 1
+                next_output = output_times[next_index] if next_index < len(output_times) else math.inf
+                if writer is not None:
+                    writer(row)
+                if progress is not None and len(rows) % 50 == 0:
+                    progress(end)
+            # Jacobi: every output is read before any input is set (no get after a set).
+            for get_reals, accessor in gets:
+                get_reals(accessor)
+            for values, targets in sets:
+                for set_reals, target_accessor, target_values, indices in targets:
+                    for j, index in enumerate(indices):
+                        target_values[j] = values[index]
+                    set_reals(target_accessor)
+        self.terminate()
+        dtype = [("time", np.float64)] + [(name, np.float64) for name in names]
+        return np.array(rows, dtype=dtype)
+
+    def _external_groups(self, table):
+        """External inputs grouped by FMU: one fmi2SetReal per FMU and step."""
+        groups = {}
+        for name, columns in table.items():
+            unit, accessor = self._external[name]
+            groups.setdefault(unit.name, (unit, [], []))
+            groups[unit.name][1].append(accessor.names[0])
+            groups[unit.name][2].append(columns.tolist())
+        return [(unit.set_reals, unit.real_accessor(names), columns) for unit, names, columns in groups.values()]
+
+    def _recorders(self, record):
+        by_component = {}
+        for index, address in enumerate(record):
+            component, variable = split_address(address)
+            if component not in self.units:
+                raise UnknownVariableError(f"cannot record {address!r}: no component {component!r}")
+            by_component.setdefault(component, []).append((index, variable))
+        recorders = []
+        for component, items in by_component.items():
+            unit = self.units[component]
+            recorders.append((unit, [i for i, _ in items], unit.real_accessor([v for _, v in items])))
+        self._record_size = len(record)
+        return recorders
+
+    def _record(self, time, recorders):
+        row = [0.0] * self._record_size
+        for unit, indices, accessor in recorders:
+            values = unit.get_reals(accessor)
+            for k, index in enumerate(indices):
+                row[index] = values[k]
+        if not all(math.isfinite(value) for value in row):
+            raise CoSimulationError(f"a recorded variable is not finite at t = {time:.6g} s: the loop diverged")
+        return (time, *row)
+
+
+def communication_steps(start, stop, step, initial_step=None, growth=2.0, breakpoints=()):
+    """The communication points as a list of (t, h, t + h).
+
+    Fixed steps ``step`` on the grid ``start + k step``; with ``initial_step``, the steps after
+    ``start`` and after each breakpoint grow geometrically from ``initial_step`` up to ``step`` and a
+    filler step returns to the grid (so that recorded times stay on it).
+
+    Examples
+    --------
+    >>> [round(h, 6) for _, h, _ in communication_steps(0.0, 0.004, 0.001, 0.00025)]
+    [0.00025, 0.0005, 0.00025, 0.001, 0.001, 0.001]
+    >>> [round(h, 6) for _, h, _ in communication_steps(0.0, 0.004, 0.001, 0.0001)]
+    [0.0001, 0.0002, 0.0004, 0.0008, 0.0005, 0.001, 0.001]
+    """
+    total = int(round((stop - start) / step))
+    starts = {0}
+    for point in breakpoints:
+        k = (point - start) / step
+        if abs(k - round(k)) > 1e-6:
+            raise InputError(f"breakpoint {point} s is not on the communication grid of {step} s")
+        if 0 <= round(k) < total:
+            starts.add(int(round(k)))
+    steps = []
+    k = 0
+    while k < total:
+        grid_time = start + k * step
+        if initial_step is not None and k in starts:
+            # refine: initial_step, initial_step * growth, ... up to one grid step, then a filler
+            # step (at most one grid step) back onto the grid
+            time, h = grid_time, initial_step
+            while h < step and time + h < start + total * step:
+                steps.append((time, h, time + h))
+                time += h
+                h *= growth
+            k = min(total, int(math.ceil((time - start) / step - 1e-9)))
+            if k == int(round((time - start) / step)) and abs(start + k * step - time) < 1e-12:
+                continue  # landed on the grid
+            steps.append((time, start + k * step - time, start + k * step))
+            continue
+        steps.append((grid_time, step, grid_time + step))
+        k += 1
+    return steps
+
+
+def _output_times(start, stop, interval, breakpoints=(), fine_output=None):
+    """Recording times: the grid ``start + k interval`` (no accumulated rounding), the stop time,
+    and a finer grid after the start and each breakpoint if ``fine_output = (interval, duration)``.
+
+    Examples
+    --------
+    >>> _output_times(0.0, 0.05, 0.02).tolist()
+    [0.0, 0.02, 0.04, 0.05]
+    >>> _output_times(0.0, 0.05, 0.02, fine_output=(0.005, 0.01)).tolist()
+    [0.0, 0.005, 0.01, 0.02, 0.04, 0.05]
+    """
+    count = int(math.floor((stop - start) / interval + 1e-9))
+    times = [start + k * interval for k in range(count + 1)] + [stop]
+    if fine_output is not None:
+        fine, duration = fine_output
+        for origin in (start, *breakpoints):
+            steps = int(math.floor(duration / fine + 1e-9))
+            times += [origin + k * fine for k in range(steps + 1) if origin + k * fine <= stop]
+    times = np.unique(np.round(np.array(times), 12))
+    return times

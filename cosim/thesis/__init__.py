@@ -1,0 +1,12 @@
+"""The thesis' study (Chapter V): commands, metrics, cases, co-simulated experiments, report.
+
+* :mod:`~cosim.thesis.signals` -- the commands v(t): steps, the ramp, the straight line, tables;
+* :mod:`~cosim.thesis.metrics` -- Table V.8's columns (overshoot, settling time, error, slip);
+* :mod:`~cosim.thesis.cases` -- the experiments of Table V.8 and Figures V.1-V.20;
+* :mod:`~cosim.thesis.experiments` -- the coupled arm as a system of FMUs, single runs, exports;
+* :mod:`~cosim.thesis.reproduce`, :mod:`~cosim.thesis.report`, :mod:`~cosim.thesis.figures` --
+  ``armcosim reproduce`` and what it writes;
+* :mod:`~cosim.thesis.printed` -- the printed tables, shipped as package data.
+
+Imports point down: to ``cosim.analysis``, ``cosim.fmi``, ``plant_fmu``, ``controller_fmu``.
+"""

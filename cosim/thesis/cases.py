@@ -1,0 +1,115 @@
+"""The experiments of Chapter V: the cases of Table V.8 and of Figures V.1-V.20, as data.
+
+Every experiment is a :class:`Case`: a command on a plant FMU (PlanarArm or PlanarArmLinear) coupled
+to PolePlacementController, plus, where a number is compared, the monolithic reference loop.
+"""
+import math
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+from controller_fmu import THESIS_POLES
+from plant_fmu.kinematics import THESIS_LINE
+
+from cosim.errors import InputError
+
+from .signals import RampCommand, StepCommand, StraightLineCommand
+
+__all__ = [
+    "THESIS_V7_POLES",
+    "TABLE_V8_CASES",
+    "TABLE_V8_FIGURES",
+    "STOP_TIME",
+    "Case",
+    "chapter_v_cases",
+]
+
+THESIS_V7_POLES = (-3.2 - 0.2j, -3.2 + 0.2j, -90.0, -3.0 - 1.0j, -3.0 + 1.0j, -80.0)
+TABLE_V8_CASES = (
+    (0, 0, 10), (0, 0, 30), (0, 0, 50),
+    (0, 30, 10), (0, 30, 30), (0, 30, 50),
+    (0, 90, 10), (0, 90, 30), (0, 90, 50),
+    (0, 135, 10), (0, 135, 30), (0, 135, 50),
+    (0, -45, 10), (0, -45, 30),
+)
+#: Figure numbers of the Table V.8 rows (Figs. V.1-V.14 in order).
+TABLE_V8_FIGURES = tuple(f"V.{k}" for k in range(1, 15))
+STOP_TIME = 15.0
+
+
+@dataclass(frozen=True)
+class Case:
+    """One co-simulated experiment.
+
+    Attributes
+    ----------
+    name : str
+        File stem, e.g. ``V8_0_30_10_nonlinear``.
+    theta0_deg : (float, float)
+        Initial angles = design equilibrium [deg].
+    kind : str
+        ``step``, ``ramp`` or ``line``.
+    delta_deg : (float, float)
+        Step (or ramp) of each joint command [deg]; unused for ``line``.
+    plant : str
+        ``nonlinear`` or ``linear``.
+    stop_time : float
+        [s].
+    poles : tuple of complex
+        Closed-loop poles of the design.
+    duration : float
+        Ramp time or line duration [s].
+    comm_step : float, optional
+        Communication step [s]; default the coupling's default.
+    reference : bool
+        Also compute the monolithic reference loop.
+    """
+
+    name: str
+    theta0_deg: Tuple[float, float]
+    kind: str
+    delta_deg: Tuple[float, float]
+    plant: str
+    stop_time: float = STOP_TIME
+    poles: Tuple[complex, ...] = THESIS_POLES
+    duration: float = 0.0
+    comm_step: Optional[float] = None
+    reference: bool = True
+    extrapolation: int = 2
+    refine: bool = True
+    torque_model: int = 0  # PlanarArm's torque_model: 0 the thesis' linear spring, 1 saturating
+
+    def command(self):
+        theta0 = tuple(math.radians(a) for a in self.theta0_deg)
+        delta = tuple(math.radians(a) for a in self.delta_deg)
+        if self.kind == "step":
+            return StepCommand(theta0, delta)
+        if self.kind == "ramp":
+            return RampCommand(theta0, delta, self.duration)
+        if self.kind == "line":
+            return StraightLineCommand(theta0, THESIS_LINE[1], self.duration)
+        raise InputError(f"kind must be step, ramp or line; got {self.kind!r}")
+
+
+def chapter_v_cases(quick=False):
+    """The experiments of Chapter V (Figures V.1-V.20, Table V.8)."""
+    cases = []
+    rows = TABLE_V8_CASES if not quick else ((0, 0, 10), (0, 0, 30), (0, 135, 30))
+    for theta1, theta2, dv in rows:
+        for plant in ("linear", "nonlinear"):
+            cases.append(Case(f"V8_{theta1}_{theta2}_{dv}_{plant}", (theta1, theta2), "step", (dv, dv), plant))
+    if quick:
+        return cases
+    for plant in ("linear", "nonlinear"):
+        cases.append(Case(f"V15_ramp_{plant}", (0, 0), "ramp", (50, 50), plant, duration=0.625))
+        cases.append(Case(f"V18_joint1_{plant}", (0, 0), "step", (50, 0), plant))
+        cases.append(Case(f"V19_joint2_{plant}", (0, 0), "step", (0, 50), plant))
+        cases.append(Case(f"V20_shifted_{plant}", (0, 0), "step", (10, 10), plant, poles=THESIS_V7_POLES))
+    for dv in (30, 50):  # what slip does: the saturating torque-angle characteristic (not in the thesis)
+        cases.append(Case(f"slip_{dv}_saturated", (0, 0), "step", (dv, dv), "nonlinear", torque_model=1))
+    for plant in ("linear", "nonlinear"):
+        for duration in (20.0, 60.0):
+            cases.append(
+                Case(f"V{16 if duration == 20 else 17}_line_{int(duration)}s_{plant}", (133.95, 32.61), "line", (0, 0),
+                     plant, stop_time=duration + 5.0, duration=duration, reference=False)
+            )
+    return cases

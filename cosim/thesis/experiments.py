@@ -1,0 +1,300 @@
+"""The coupled arm: system descriptions, coupling choices, single co-simulated runs, exports.
+
+The default coupling is FMI 2.0's Jacobi scheme with input extrapolation inside both FMUs:
+quadratic extrapolation of u in the plant, of y in the controller, and the controller's K(s)u path
+fed with the same quadratic polynomial of u that the plant applies. The compensator is unstable on
+its own (a pole at +9.3 1/s for Table V.1's design), so the loop is stable only if what the K(s)u
+path assumes about u matches what the plant applies: with inputs held by both FMUs the loop is
+2.7 deg off at 0.25 ms and diverges above 0.47 ms, with the quadratic scheme it stays within
+2.5e-4 deg at 0.5 ms (the coupling-error table of ``armcosim reproduce``;
+``python benchmarks/bench_coupling.py`` gives the predicted limits). A plant FMU that does not offer
+our extrapolation (any third-party FMU) holds its inputs; then the controller assumes held u on its
+K(s)u path and extrapolates y linearly (7.3e-4 deg at 0.1 ms, 4.3e-3 deg at 0.5 ms on the linear arm).
+"""
+import warnings
+from pathlib import Path
+
+import numpy as np
+from fmpy import read_model_description
+
+from controller_fmu import THESIS_OBSERVER_POLES, THESIS_POLES, manipulator_design
+from cosim.analysis.coupling import CouplingSetting, stability_limit
+from cosim.errors import InputError
+from cosim.fmi.container import write_container_fmu
+from cosim.fmi.master import Master
+from cosim.fmi.ssp import write_ssp
+from cosim.fmi.system import Component, Connection, SystemDescription
+from plant_fmu.linearization import linearize
+from plant_fmu.parameters import TABLE_II_1
+
+__all__ = [
+    "DEFAULT_COMM_STEP",
+    "DEFAULT_EXTRAPOLATION_ORDER",
+    "RESULT_COLUMNS",
+    "CouplingError",
+    "controller_start_values",
+    "closed_loop_description",
+    "coupling_setting",
+    "check_coupling",
+    "simulate_closed_loop",
+    "build_closed_loop_exports",
+    "CLOSED_LOOP_OUTPUTS",
+    "CLOSED_LOOP_INPUT_START",
+]
+
+#: Communication step of the default coupling [s]. The quadratic scheme is stable up to 0.60 ms on
+#: the linearised loop (cosim.analysis.coupling, benchmarks/bench_coupling.py); at 0.5 ms it stays within
+#: 2.5e-4 deg of the continuous loop (the coupling-error table of `armcosim reproduce`).
+DEFAULT_COMM_STEP = 5e-4
+DEFAULT_EXTRAPOLATION_ORDER = 2
+#: Fixed communication step of ClosedLoop.fmu and ClosedLoop.ssp [s].
+CLOSED_LOOP_STEP = 2.5e-4
+#: Fraction of the predicted stability limit above which a communication step is refused.
+STABILITY_MARGIN = 0.9
+
+_RECORD = (
+    "plant.theta1",
+    "plant.theta2",
+    "controller.u1",
+    "controller.u2",
+    "plant.tau1",
+    "plant.tau2",
+    "plant.omega1",
+    "plant.omega2",
+    "plant.x_tip",
+    "plant.y_tip",
+)
+#: Recorded too where the plant FMU has them (ours do; a third-party plant may not).
+_RECORD_IF_PRESENT = ("plant.dtheta_e1", "plant.dtheta_e2")
+#: Columns of a run of our plants as recorded: time, then the variables recorded, in that order.
+RECORDED_COLUMNS = ("time",) + tuple(address.partition(".")[2] for address in _RECORD + _RECORD_IF_PRESENT)
+#: The columns of ``armcosim simulate --out``: the first ones recorded.
+RESULT_COLUMNS = RECORDED_COLUMNS[:7]
+assert RESULT_COLUMNS == ("time", "theta1", "theta2", "u1", "u2", "tau1", "tau2")
+UNITS = {
+    "time": "s",
+    "theta1": "rad",
+    "theta2": "rad",
+    "u1": "V",
+    "u2": "V",
+    "tau1": "N.m",
+    "tau2": "N.m",
+    "omega1": "rad/s",
+    "omega2": "rad/s",
+    "x_tip": "m",
+    "y_tip": "m",
+    "dtheta_e1": "rad",
+    "dtheta_e2": "rad",
+}
+
+
+class CouplingError(InputError):
+    """A communication step or extrapolation setting that is known to make the loop diverge."""
+
+
+def controller_start_values(theta_eq, poles=THESIS_POLES, observer_poles=THESIS_OBSERVER_POLES, kv=None):
+    """Parameter values of PolePlacementController for a design at ``theta_eq`` [rad]."""
+    values = {"theta1_eq": float(theta_eq[0]), "theta2_eq": float(theta_eq[1])}
+    for index, pole in enumerate(poles, start=1):
+        pole = complex(pole)
+        values[f"p{index}_re"] = pole.real
+        values[f"p{index}_im"] = pole.imag
+    roots = np.asarray(observer_poles, dtype=complex)
+    if np.any(roots.imag != 0):
+        raise CouplingError(
+            f"observer_poles: PolePlacementController takes real roots of |Q(s)| (obs1..obs4); got {roots.tolist()}"
+        )
+    for index, root in enumerate(roots.real, start=1):
+        values[f"obs{index}"] = float(root)
+    if kv is not None:
+        values["kv"] = float(kv)
+    return values
+
+
+def plant_offers_extrapolation(plant_fmu):
+    """Whether a plant FMU has our ``input_extrapolation_order`` parameter."""
+    names = {v.name for v in read_model_description(str(plant_fmu)).modelVariables}
+    return "input_extrapolation_order" in names
+
+
+def coupling_setting(extrapolation_order, plant_extrapolates):
+    """The consistent extrapolation orders for plant u, controller y and the K(s)u path."""
+    if plant_extrapolates:
+        return CouplingSetting(extrapolation_order, extrapolation_order, extrapolation_order)
+    # A holding plant: extrapolate y linearly and assume held u on the K(s)u path (module docstring).
+    return CouplingSetting(0, min(extrapolation_order, 1), 0)
+
+
+def check_coupling(theta_eq, comm_step, setting, design=None, params=TABLE_II_1, action="error"):
+    """Refuse (or warn about) a communication step beyond the predicted stability limit.
+
+    Returns
+    -------
+    float
+        The predicted limit h_max [s] for the linearised loop.
+
+    Raises
+    ------
+    CouplingError
+        If ``comm_step >= STABILITY_MARGIN * h_max`` and ``action == "error"``.
+    """
+    design = manipulator_design(theta_eq[1], params=params) if design is None else design
+    plant = linearize(theta_eq[0], theta_eq[1], params)
+    limit = stability_limit(plant, design.compensator.state_space(), setting)
+    if comm_step >= STABILITY_MARGIN * limit:
+        message = (
+            f"--comm-step {comm_step:g} s is beyond the stable range of this coupling ({setting}): "
+            f"the linearised loop diverges from h = {limit:.3g} s; use at most {STABILITY_MARGIN * limit:.3g} s"
+        )
+        if action == "error":
+            raise CouplingError(message)
+        warnings.warn(message, RuntimeWarning, stacklevel=2)
+    return limit
+
+
+def closed_loop_description(
+    plant_fmu,
+    controller_fmu,
+    theta0,
+    theta_eq=None,
+    poles=THESIS_POLES,
+    observer_poles=THESIS_OBSERVER_POLES,
+    kv=None,
+    setting=None,
+    plant_start_values=None,
+):
+    """The plant-controller loop of Figure IV.1 as a :class:`SystemDescription`.
+
+    Parameters
+    ----------
+    plant_fmu, controller_fmu : path-like
+    theta0 : pair of float
+        Initial joint angles [rad] (the plant's ``theta1_0``, ``theta2_0``).
+    theta_eq : pair of float, optional
+        Design equilibrium [rad]; default ``theta0``.
+    setting : CouplingSetting, optional
+        Default: the quadratic scheme if the plant offers extrapolation, else held u / linear y.
+    """
+    theta_eq = tuple(theta0) if theta_eq is None else tuple(theta_eq)
+    extrapolates = plant_offers_extrapolation(plant_fmu)
+    if setting is None:
+        setting = coupling_setting(DEFAULT_EXTRAPOLATION_ORDER, extrapolates)
+    plant_values = {"theta1_0": float(theta0[0]), "theta2_0": float(theta0[1])}
+    if extrapolates:
+        plant_values["input_extrapolation_order"] = setting.plant
+    elif setting.plant != 0:
+        raise CouplingError(f"{plant_fmu} offers no input extrapolation; the plant holds u (order 0)")
+    plant_values.update(plant_start_values or {})
+    controller_values = controller_start_values(theta_eq, poles, observer_poles, kv)
+    controller_values["input_extrapolation_order"] = setting.y
+    controller_values["u_path_extrapolation_order"] = setting.u_path
+    return SystemDescription(
+        components=(
+            Component("plant", Path(plant_fmu), plant_values),
+            Component("controller", Path(controller_fmu), controller_values),
+        ),
+        connections=(
+            Connection("plant.theta1", "controller.y1"),
+            Connection("plant.theta2", "controller.y2"),
+            Connection("controller.u1", "plant.u1"),
+            Connection("controller.u2", "plant.u2"),
+        ),
+        inputs={"v1": "controller.v1", "v2": "controller.v2"},
+    )
+
+
+def simulate_closed_loop(
+    system,
+    command,
+    stop_time,
+    comm_step=DEFAULT_COMM_STEP,
+    output_interval=1e-2,
+    writer=None,
+    progress=None,
+    initial_step=None,
+    growth=2.0,
+    commands_at="end",
+    fine_output=None,
+):
+    """Co-simulate a :func:`closed_loop_description` with a command signal v(t) [rad].
+
+    The command is known in advance, so by default the controller holds v(t + h) over each step
+    (``commands_at="end"``, see :meth:`cosim.fmi.master.Master.simulate`); ``"start"`` is the sampled
+    scheme of FMPy's container and Ecos. Constant commands give the same result either way.
+
+    Returns
+    -------
+    numpy.ndarray
+        Structured array with RESULT_COLUMNS plus omega1, omega2, x_tip, y_tip and, where the plant
+        has them, the steppers' torque angles dtheta_e1, dtheta_e2 (SI units, see UNITS).
+    """
+    master = Master(system)
+    try:
+        plant = master.units["plant"].variables
+        record = _RECORD + tuple(a for a in _RECORD_IF_PRESENT if a.partition(".")[2] in plant)
+        def commands(times):
+            values = command(np.asarray(times, dtype=float))
+            return {"v1": values[0], "v2": values[1]}
+
+        breakpoints = tuple(getattr(command, "breakpoints", ()) or ())
+        return master.simulate(
+            stop_time, comm_step, output_interval, commands, record, writer=writer, progress=progress,
+            initial_step=initial_step, growth=growth, breakpoints=breakpoints, commands_at=commands_at,
+            fine_output=fine_output,
+        )
+    finally:
+        master.free()
+
+
+#: Outputs of ClosedLoop.fmu: (container name, component.variable).
+CLOSED_LOOP_OUTPUTS = (
+    ("theta1", "plant.theta1"),
+    ("theta2", "plant.theta2"),
+    ("omega1", "plant.omega1"),
+    ("omega2", "plant.omega2"),
+    ("tau1", "plant.tau1"),
+    ("tau2", "plant.tau2"),
+    ("x_tip", "plant.x_tip"),
+    ("y_tip", "plant.y_tip"),
+    ("slip", "plant.slip"),
+    # the u the plant holds after the exchange: equals what Master records as controller.u1, and
+    # reading it does not re-read the controller (see the module docstring)
+    ("u1", "plant.u1"),
+    ("u2", "plant.u2"),
+)
+#: The controller's measured angles start at the plant's initial angles (see ``input_start_from``).
+CLOSED_LOOP_INPUT_START = {"controller.y1": "plant.theta1_0", "controller.y2": "plant.theta2_0"}
+
+
+def build_closed_loop_exports(out_dir, paths, theta0=(0.0, 0.0), step_size=None, stop_time=15.0):
+    """ClosedLoop.fmu and ClosedLoop.ssp of the arm loop (``armcosim build``), at CLOSED_LOOP_STEP.
+
+    The loop is :func:`closed_loop_description` of ``paths["PlanarArm"]`` and
+    ``paths["PolePlacementController"]`` at ``theta0`` [rad] (default coupling), exported with the
+    strict Jacobi exchange of the master, so that ``fmpy simulate ClosedLoop.fmu --start-values
+    v1 0.1745 v2 0.1745 --stop-time 15`` runs a 10 deg step as ``Master`` does with fixed steps and
+    commands held at v(t) (``commands_at="start"``); ``--start-values plant.theta2_0 0.5236`` starts
+    the arm elsewhere (the controller's y2 follows, its design point ``controller.theta2_eq`` is a
+    separate parameter).
+
+    Returns
+    -------
+    dict
+        ``{"ClosedLoop": <.fmu>, "ClosedLoop.ssp": <.ssp>}``.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    system = closed_loop_description(paths["PlanarArm"], paths["PolePlacementController"], tuple(theta0))
+    # fixed steps in the container and the SSP engines (no start refinement): 0.25 ms keeps a 10 deg
+    # step within ~3e-4 deg of the continuous loop (the coupling-error table of armcosim reproduce)
+    step = CLOSED_LOOP_STEP if step_size is None else step_size
+    fmu = write_container_fmu(system, out_dir / "ClosedLoop.fmu", step, CLOSED_LOOP_OUTPUTS, stop_time=stop_time,
+                              input_start_from=CLOSED_LOOP_INPUT_START,
+                              description="Planar arm (PlanarArm) under pole-placement control "
+                                          "(PolePlacementController), Doustmohammadi 1991; commands v1, v2 [rad]. "
+                                          f"The container steps {step:g} s: give time-varying commands with "
+                                          f"fmpy simulate --input-file FILE --output-interval {step:g} (by "
+                                          "default fmpy sets inputs only every output interval, which it "
+                                          "makes coarser for long runs)")
+    ssp = write_ssp(system, out_dir / "ClosedLoop.ssp", start_time=0.0, stop_time=stop_time)
+    return {"ClosedLoop": fmu, "ClosedLoop.ssp": ssp}

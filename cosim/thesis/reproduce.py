@@ -1,0 +1,172 @@
+"""``armcosim reproduce``: all of Chapter V, linear and nonlinear, with our FMUs and master.
+
+Every experiment (:mod:`cosim.thesis.cases`) is a command on a plant FMU coupled to
+PolePlacementController by :mod:`cosim.fmi.master`, plus, where a number is compared, the
+monolithic reference loop of :mod:`cosim.analysis.reference`. The cases run in parallel processes
+through Dask (each process has its own pythonfmu interpreter state); each writes its CSV as it goes
+(``runs/<case>.csv.partial``, renamed when complete), and a rerun loads the completed ones instead of
+simulating them again, so an interrupted reproduction resumes where it stopped.
+"""
+import math
+import os
+import time
+from pathlib import Path
+
+import dask
+import numpy as np
+from dask.diagnostics import ProgressBar
+
+from controller_fmu import manipulator_design
+from cosim.analysis.coupling import CouplingSetting
+from cosim.analysis.reference import simulate_reference
+from cosim.errors import CoSimulationError, InputError
+from cosim.fmi.build import build_fmus
+from cosim.fmi.results import CsvWriter, read_csv, write_csv
+
+from .cases import chapter_v_cases
+from .experiments import (
+    DEFAULT_COMM_STEP,
+    RECORDED_COLUMNS,
+    closed_loop_description,
+    coupling_setting,
+    simulate_closed_loop,
+)
+from .printed import missing_data
+from .report import write_report
+from .signals import StepCommand
+
+__all__ = ["run_case", "coupling_study", "reproduce"]
+
+OUTPUT_INTERVAL = 1e-2
+#: The torque peaks ~6 ms after a step: record every 0.5 ms for the first 0.2 s after each
+#: breakpoint, so that the slip criterion sees the peak (the reference samples at 1 ms throughout).
+FINE_OUTPUT = (5e-4, 0.2)
+REFERENCE_INTERVAL = 1e-3
+
+
+def run_case(case, fmu_dir, runs_dir):
+    """Run one case (co-simulation and, if asked, the monolithic reference); resume if done.
+
+    Returns
+    -------
+    dict
+        ``cosim`` and ``reference`` structured arrays, ``wall`` seconds of the co-simulation.
+    """
+    runs_dir = Path(runs_dir)
+    cosim_path = runs_dir / f"{case.name}.csv"
+    reference_path = runs_dir / f"{case.name}.reference.csv"
+    theta0 = tuple(math.radians(a) for a in case.theta0_deg)
+    command = case.command()
+    wall = None
+    if cosim_path.exists():
+        cosim = read_csv(cosim_path)
+    else:
+        fmu_dir = Path(fmu_dir)
+        plant = fmu_dir / ("PlanarArm.fmu" if case.plant == "nonlinear" else "PlanarArmLinear.fmu")
+        system = closed_loop_description(
+            plant, fmu_dir / "PolePlacementController.fmu", theta0, poles=case.poles,
+            setting=coupling_setting(case.extrapolation, True),
+            plant_start_values={"torque_model": case.torque_model} if case.plant == "nonlinear" else None,
+        )
+        comm_step = case.comm_step or DEFAULT_COMM_STEP
+        partial = cosim_path.with_suffix(".csv.partial")
+        writer = CsvWriter(partial, RECORDED_COLUMNS)
+        started = time.perf_counter()
+        try:
+            cosim = simulate_closed_loop(
+                system, command, case.stop_time, comm_step=comm_step, output_interval=OUTPUT_INTERVAL,
+                writer=writer, initial_step=min(1e-5, comm_step) if case.refine else None,
+                fine_output=(max(FINE_OUTPUT[0], comm_step), FINE_OUTPUT[1]),
+            )
+        finally:
+            writer.close()
+        wall = time.perf_counter() - started
+        os.replace(partial, cosim_path)
+    reference = None
+    if case.reference:
+        if reference_path.exists():
+            reference = read_csv(reference_path)
+        else:
+            design = manipulator_design(theta0[1], poles=case.poles)
+            reference = simulate_reference(theta0, command, case.stop_time, REFERENCE_INTERVAL, plant=case.plant,
+                                           design=design, torque_model=("linear", "saturated")[case.torque_model])
+            write_csv(reference, reference_path.with_suffix(".partial"))
+            os.replace(reference_path.with_suffix(".partial"), reference_path)
+    return {"name": case.name, "cosim": cosim, "reference": reference, "wall": wall}
+
+
+COUPLING_SCHEMES = (
+    ("held inputs (FMI default)", (0, 0, 0), False),
+    ("linear extrapolation", (1, 1, 1), False),
+    ("quadratic extrapolation", (2, 2, 2), False),
+    ("quadratic + refined start (default)", (2, 2, 2), True),
+)
+COUPLING_STEPS = (1e-4, 2.5e-4, 5e-4, 1e-3)
+
+
+def coupling_study(scheme, fmu_dir):
+    """Max deviation [deg] from the monolithic loop against the communication step for one scheme
+    (10 deg step of both joints, linear arm, 6 s); ``inf`` where the coupled loop diverges."""
+    name, orders, refine = scheme
+    theta0 = (0.0, 0.0)
+    command = StepCommand(theta0, (math.radians(10.0), math.radians(10.0)))
+    stop = 6.0
+    reference = simulate_reference(theta0, command, stop, 1e-2, plant="linear", design=manipulator_design(0.0))
+    fmu_dir = Path(fmu_dir)
+    rows = []
+    for h in COUPLING_STEPS:
+        system = closed_loop_description(
+            fmu_dir / "PlanarArmLinear.fmu", fmu_dir / "PolePlacementController.fmu", theta0,
+            setting=CouplingSetting(*orders),
+        )
+        try:
+            result = simulate_closed_loop(system, command, stop, comm_step=h, output_interval=1e-2,
+                                          initial_step=min(1e-5, h) if refine else None)
+            error = math.degrees(max(np.max(np.abs(result["theta1"] - reference["theta1"])),
+                                     np.max(np.abs(result["theta2"] - reference["theta2"]))))
+            if not math.isfinite(error) or error > 90:
+                error = math.inf
+        except CoSimulationError:  # a diverging run ends in a non-finite value or an FMU error
+            error = math.inf
+        rows.append((name, h, error))
+    return rows
+
+
+def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
+    """Run all of Chapter V into ``out_dir``: runs/, table_V8.csv, figures, report.md.
+
+    Raises
+    ------
+    InputError
+        Before any simulation, if the thesis' printed tables (package data) are missing or
+        ``workers`` is not a positive whole number.
+    """
+    problems = [f"the thesis' printed tables are missing: {path} (reinstall planar-arm-cosim)" for path in missing_data()]
+    if not (isinstance(workers, int) and workers >= 1):
+        problems.append(f"workers must be a whole number >= 1; got {workers!r}")
+    if problems:
+        raise InputError(problems)
+    out_dir = Path(out_dir)
+    runs_dir = out_dir / "runs"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    fmu_dir = Path(fmu_dir) if fmu_dir else out_dir / "fmus"
+    started = time.perf_counter()
+    build_fmus(fmu_dir)
+    cases = chapter_v_cases(quick)
+    # longest first, so that two processes finish together
+    cases = sorted(cases, key=lambda case: -case.stop_time * (2 if case.plant == "nonlinear" else 1))
+    tasks = [dask.delayed(run_case)(case, fmu_dir, runs_dir) for case in cases]
+    schemes = () if quick else COUPLING_SCHEMES
+    tasks += [dask.delayed(coupling_study)(scheme, fmu_dir) for scheme in schemes]
+    print(f"running {len(tasks)} tasks on {workers} processes ...")
+    with ProgressBar(dt=1.0):
+        outcomes = dask.compute(*tasks, scheduler="processes", num_workers=workers)
+    coupling_rows = [row for rows in outcomes[len(cases):] for row in rows] or None
+    results = {outcome["name"]: outcome for outcome in outcomes[: len(cases)]}
+    elapsed = time.perf_counter() - started
+    write_report(out_dir, cases, results, coupling_rows, elapsed, workers)
+    print(
+        f"wrote {out_dir / 'report.md'}, {out_dir / 'table_V8.csv'} and {out_dir / 'figures'}: "
+        f"simulations {elapsed:.1f} s, in all {time.perf_counter() - started:.1f} s"
+    )
+    return 0
