@@ -3,7 +3,10 @@
 Pure numpy/scipy; nothing here knows about FMI. Public entry points:
 
 - :func:`place` — the general design for a controllable, observable (A, B, C, D), B of full rank;
-- :func:`manipulator_design` — the decoupled design of Chapter IV for the arm (Tables V.1-V.7).
+- :func:`manipulator_design` — the decoupled design of Chapter IV for the arm (Tables V.1-V.7);
+- :func:`digital_design` — the arm's digital controller: the same design redone in the delta
+  operator for the ZOH-sampled arm with one sample of computation delay, or the emulation of the
+  continuous one; :func:`digital_place` is the delta redesign of :func:`place`.
 
 The compensator follows the thesis' convention ``u = G v + Q^-1(s)[K(s) u + H(s) y]``; polynomial
 matrices are arrays (degree+1, rows, cols) with s^k at index k (CONVENTIONS.md).
@@ -13,13 +16,16 @@ from .design import (
     Compensator,
     closed_loop_denominator,
     compensator_from_denominator,
+    decoupled_denominator,
     observer_denominator,
     place,
 )
+from .digital import DigitalDesign, digital_design, digital_place
 from .eliminant_matrix import eliminant_matrix, is_relatively_right_prime
 from .errors import (
     DesignError,
     InvalidPoleSetError,
+    InvalidSamplingError,
     InvalidSystemError,
     NotControllableError,
     NotCoprimeError,
@@ -35,7 +41,9 @@ from .structure_theorem import structure_theorem
 __all__ = [
     "Compensator",
     "DesignError",
+    "DigitalDesign",
     "InvalidPoleSetError",
+    "InvalidSamplingError",
     "InvalidSystemError",
     "ManipulatorDesign",
     "NotControllableError",
@@ -46,6 +54,9 @@ __all__ = [
     "compensator_from_denominator",
     "controllability_indices",
     "controllable_companion_form",
+    "decoupled_denominator",
+    "digital_design",
+    "digital_place",
     "eliminant_matrix",
     "is_relatively_right_prime",
     "manipulator_design",

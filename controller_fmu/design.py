@@ -7,7 +7,11 @@ The compensator of Figure I.2 is
 and, when ``H(s) R(s) + K(s) P(s) = Q(s) F(s)`` with ``F = P - P_F`` (Theorem III.2.1, Eq.
 III.2.14), the closed loop is ``y = R(s) P_F^-1(s) G v`` (Eq. III.3.7) with characteristic
 polynomial ``|Q(s)| |P_F(s)|``. This module builds Q(s) from the roots wanted for |Q(s)|, solves for
-H(s), K(s) through the eliminant matrix, and chooses P_F(s) and G for :func:`place`.
+H(s), K(s) through the eliminant matrix, and chooses P_F(s) and G for :func:`place` (or, decoupled as
+in Chapter IV, :func:`decoupled_denominator`).
+
+Nothing here assumes that the indeterminate is the Laplace variable: the same algebra, applied to a
+plant written in the delta operator, gives the digital design of :mod:`controller_fmu.digital`.
 """
 import numpy as np
 
@@ -21,8 +25,11 @@ __all__ = [
     "Compensator",
     "observer_denominator",
     "closed_loop_denominator",
+    "monic_denominator",
+    "decoupled_denominator",
     "compensator_from_denominator",
     "unit_dc_gain",
+    "default_input_gain",
     "place",
 ]
 
@@ -36,8 +43,10 @@ class Compensator:
     H : numpy.ndarray, shape (nu, m, p)
         Polynomial matrix H(s), coefficient of s^k at index k.
     K : numpy.ndarray, shape (nu, m, m)
-    Q : numpy.ndarray, shape (nu, m, m)
-        Q(s) of Eq. III.4.13, row proper with all row degrees nu - 1 and Gamma_r[Q] = I.
+    Q : numpy.ndarray, shape (k + 1, m, m)
+        Row proper with all row degrees k and Gamma_r[Q] = I (for k >= 1): Eq. III.4.13's
+        structure unless another Q was given (:func:`compensator_from_denominator`). The thesis has
+        k = nu - 1 (Q^-1 H proper); k = nu makes Q^-1 [K H] strictly proper.
     R, P : numpy.ndarray
         The plant's right factorisation T(s) = R(s) P^-1(s).
     P_F : numpy.ndarray
@@ -69,6 +78,11 @@ class Compensator:
         return self.H.shape[2]
 
     @property
+    def q_degree(self):
+        """k, the row degree of Q(s): nu - 1 in the thesis, nu for a strictly proper compensator."""
+        return pm.degree(self.Q)
+
+    @property
     def F(self):
         """``F(s) = P(s) - P_F(s)`` (Eq. III.3.5)."""
         return pm.subtract(self.P, self.P_F)
@@ -89,10 +103,11 @@ class Compensator:
         )
 
     def state_space(self):
-        """A realisation of ``w = Q^-1(s)[K(s) u + H(s) y]`` of order deg|Q(s)| = m(nu - 1).
+        """A realisation of ``w = Q^-1(s)[K(s) u + H(s) y]`` of order deg|Q(s)| = m k.
 
-        Q(s) = I s^k + Q_(k-1) s^(k-1) + ... + Q_0 with k = nu - 1, so the block observer form of
-        the left fraction Q^-1(s) N(s), N = [K H], is minimal in its order:
+        Q(s) = I s^k + Q_(k-1) s^(k-1) + ... + Q_0 with k = :attr:`q_degree` (nu - 1 in the thesis),
+        and N = [K H] has degree <= k, so the block observer form of the left fraction
+        Q^-1(s) N(s) is minimal in its order:
 
             x' = A x + B [u; y],   w = C x + D [u; y]
 
@@ -103,7 +118,8 @@ class Compensator:
         C : numpy.ndarray, shape (m, m k)
         D : numpy.ndarray, shape (m, m + p)
             ``D[:, :m]`` is the direct path from u (zero when Q^-1 K is strictly proper, as for
-            the arm), ``D[:, m:]`` the direct feedthrough from y.
+            the arm), ``D[:, m:]`` the direct feedthrough from y; all of D is zero when k = nu
+            (H and K have degree nu - 1 < k).
 
         Examples
         --------
@@ -116,7 +132,7 @@ class Compensator:
         [[[-5.0]], [[1.8, 19.2]], [[1.0]], [[0.0, -10.8]]]
         """
         m, p = self.inputs, self.outputs
-        k = self.nu - 1
+        k = self.q_degree
         N = np.concatenate(
             [_pad_degree(self.K, k + 1), _pad_degree(self.H, k + 1)], axis=2
         )  # (k+1, m, m+p)
@@ -174,26 +190,30 @@ def _pad_degree(matrix, length):
     return np.concatenate([matrix, padding])
 
 
-def observer_denominator(observer_poles, m, nu):
+def observer_denominator(observer_poles, m, nu, q_degree=None):
     """Q(s) of Eqs. III.4.13-III.4.15 with |Q(s)| having the given roots.
 
-    Q(s) has s^(nu-1) on the diagonal, -1 below it, and in its last column the polynomials
-    ``q_im(s) = sum_j q_((i-1)(nu-1)+j) s^j`` (degree nu - 2), so that
-    ``|Q(s)| = q_0 + q_1 s + ... + s^(m(nu-1))`` (Eqs. III.4.14, III.4.16).
+    With k = nu - 1 (the thesis), Q(s) has s^k on the diagonal, -1 below it, and in its last column
+    the polynomials ``q_im(s) = sum_j q_((i-1)k+j) s^j`` (degree k - 1), so that
+    ``|Q(s)| = q_0 + q_1 s + ... + s^(mk)`` (Eqs. III.4.14, III.4.16). The same structure with a
+    larger k (``q_degree``) gives a Q(s) of higher row degree.
 
     Parameters
     ----------
     observer_poles : sequence of complex
-        The m(nu - 1) roots wanted for |Q(s)|: self-conjugate, in Re(s) < 0.
+        The m k roots wanted for |Q(s)|: self-conjugate, in Re(s) < 0.
     m : int
         Number of plant inputs.
     nu : int
         Index of the eliminant matrix.
+    q_degree : int, optional
+        k, the row degree of Q(s); default nu - 1 (Eq. III.4.13). k = nu makes the compensator
+        strictly proper (see :func:`compensator_from_denominator`).
 
     Returns
     -------
-    Q : numpy.ndarray, shape (nu, m, m)
-    q : numpy.ndarray, shape (m(nu-1),)
+    Q : numpy.ndarray, shape (k + 1, m, m)
+    q : numpy.ndarray, shape (m k,)
         q_0, q_1, ...
 
     Raises
@@ -210,7 +230,9 @@ def observer_denominator(observer_poles, m, nu):
     >>> np.round(Q[:, 0, 1], 4).tolist(), np.round(Q[:, 1, 1], 4).tolist()
     ([0.825, 3.775, 0.0], [6.05, 4.1, 1.0])
     """
-    k = nu - 1
+    k = nu - 1 if q_degree is None else int(q_degree)
+    if k < 0:
+        raise DesignError(f"q_degree must be an integer >= 0; got {q_degree!r}")
     roots = validate_pole_set(observer_poles, m * k, name="observer_poles")
     q = pm.polynomial_from_roots(roots)[:-1]
     Q = np.zeros((k + 1, m, m))
@@ -221,6 +243,23 @@ def observer_denominator(observer_poles, m, nu):
         # Eq. III.4.15: q_im(s) in the last column
         Q[:k, i, m - 1] += q[i * k : (i + 1) * k]
     return Q, q
+
+
+def _checked_observer_matrix(Q, m, nu, q_degree):
+    """A given Q(s) as a real array, with every row of one degree k in {nu - 1, nu}."""
+    Q = pm.trim(pm.as_polynomial_matrix(Q).real)
+    problems = []
+    if Q.shape[1:] != (m, m):
+        raise DesignError(f"Q must be {m}x{m}; got {Q.shape[1]}x{Q.shape[2]}")
+    rows = pm.row_degrees(Q)
+    allowed = (nu - 1, nu) if q_degree is None else (q_degree,)
+    if np.any(rows != rows[0]) or rows[0] not in allowed:
+        problems.append(f"every row of Q must have one degree in {list(allowed)}; got {rows.tolist()}")
+    elif np.linalg.matrix_rank(Q[rows[0]]) < m:
+        problems.append("Q must be row proper (Gamma_r[Q] nonsingular)")
+    if problems:
+        raise DesignError(problems)
+    return Q
 
 
 def _assign_to_columns(poles, degrees):
@@ -290,16 +329,51 @@ def closed_loop_denominator(P, poles):
     InvalidPoleSetError
     """
     P = pm.as_polynomial_matrix(P)
-    degrees = pm.column_degrees(P)
+    W = monic_denominator(poles, pm.column_degrees(P), name="poles")
+    return pm.scale(W, pm.leading_column_matrix(P))
+
+
+def monic_denominator(roots, degrees, name="poles"):
+    """``W(s)`` with Gamma_c[W] = I, column degrees ``degrees`` and |W(s)| having the given roots.
+
+    Diagonal (one real monic polynomial of degree d_j per column) whenever the complex pairs can
+    be split over the columns; otherwise the columns are coupled like Q(s) of Eq. III.4.13:
+    ``|W| = s^n + sum_i c_i(s) s^(d_1 + ... + d_(i-1))``. With equal degrees W is also row proper
+    with Gamma_r[W] = I, so it serves as a Q(s) as well (the coupled form then is Eq. III.4.13's).
+
+    Parameters
+    ----------
+    roots : sequence of complex
+        sum(degrees) self-conjugate roots in Re < 0.
+    degrees : sequence of int
+        d_j >= 0.
+    name : str
+        The parameter's name in messages.
+
+    Returns
+    -------
+    numpy.ndarray, shape (max d + 1, m, m)
+
+    Raises
+    ------
+    InvalidPoleSetError
+
+    Examples
+    --------
+    >>> W = monic_denominator([-0.5, -1.0, -1.1, -1.5], [2, 2])
+    >>> W[:, 0, 0].tolist(), W[:, 1, 1].round(4).tolist(), W[:, 0, 1].tolist()
+    ([0.5, 1.5, 1.0], [1.65, 2.6, 1.0], [0.0, 0.0, 0.0])
+    """
+    degrees = np.asarray(degrees, dtype=int)
     n = int(np.sum(degrees))
-    poles = _exact_conjugates(validate_pole_set(poles, n, name="poles"))
-    m = P.shape[1]
+    poles = _exact_conjugates(validate_pole_set(roots, n, name=name))
+    m = degrees.size
     top = int(np.max(degrees))
     W = np.zeros((top + 1, m, m))
     groups = _assign_to_columns(poles, degrees)
     if groups is not None:
-        for j, roots in enumerate(groups):
-            W[: degrees[j] + 1, j, j] = pm.polynomial_from_roots(roots)
+        for j, group in enumerate(groups):
+            W[: degrees[j] + 1, j, j] = pm.polynomial_from_roots(group)
     else:
         # Put the column of highest degree last so that deg c_i = d_i - 1 < d_last for i < m.
         order = np.argsort(degrees, kind="stable")
@@ -313,7 +387,7 @@ def closed_loop_denominator(P, poles):
                 coupled[0, a, a - 1] = -1.0
             coupled[: ordered[a], a, m - 1] += phi[offsets[a] : offsets[a + 1]]
         W[:, order[:, None], order[None, :]] = coupled
-    return pm.scale(W, pm.leading_column_matrix(P))
+    return W
 
 
 def unit_dc_gain(R, P_F):
@@ -333,13 +407,101 @@ def unit_dc_gain(R, P_F):
     return P_F0 @ np.linalg.inv(R0)
 
 
-def compensator_from_denominator(R, P, P_F, G, observer_poles, poles=None):
+def decoupled_denominator(R, P, w_polynomials):
+    """The decoupled P_F(s) and G of Chapter IV for a square plant whose columns share one degree.
+
+    ``P_F(s) = Gamma_c[P] R(0)^-1 W(s) R(0)`` and ``G = Gamma_c[P] R(0)^-1 W(0)`` with
+    ``W(s) = diag(w_1(s), ..., w_m(s))``. The closed loop ``R P_F^-1 G`` (Eq. III.3.7) is then
+    ``R(s) R(0)^-1 W(s)^-1 W(0)``: unit DC gain, and, when R(s) is constant (the arm, Eq. IV.1.1),
+    ``diag(c_i / w_i(s))`` with ``c_i = w_i(0)`` (Eq. IV.1.4). For the arm this is the thesis'
+    choice ``G^-1 P_F(s) = -kv diag(w1/c1, w2/c2) [[a, b], [b, c]]`` (Eq. IV.1.2, App. D) with
+    G of Eq. IV.1.10.
+
+    Parameters
+    ----------
+    R : array_like, shape (deg+1, m, m)
+        R(0) must be nonsingular (no transmission zero at 0).
+    P : array_like, shape (d+1, m, m)
+        Column proper, every column of degree d.
+    w_polynomials : sequence of m array_like
+        Real monic polynomials of degree d, lowest power first (``polynomial_from_roots``).
+
+    Returns
+    -------
+    P_F : numpy.ndarray, shape (d+1, m, m)
+        With ``Gamma_c[P_F] = Gamma_c[P]``, so that dc[P - P_F] < dc[P] (Eq. III.2.13).
+    G : numpy.ndarray, shape (m, m)
+
+    Raises
+    ------
+    DesignError
+        Listing every problem: R not square or R(0) singular, unequal column degrees of P, a w of
+        the wrong count, degree or leading coefficient.
+
+    Examples
+    --------
+    The arm at theta20 = 0, Table V.1 (G printed as .5335, .1486, .1718, .0689):
+
+    >>> from controller_fmu.manipulator import manipulator_factorisation
+    >>> from plant_fmu.linearization import linear_coefficients
+    >>> R, P = manipulator_factorisation(*linear_coefficients(0.0), 34.2)
+    >>> w1 = pm.polynomial_from_roots([-3.2 - 0.2j, -3.2 + 0.2j, -900])
+    >>> w2 = pm.polynomial_from_roots([-3 - 1j, -3 + 1j, -800])
+    >>> P_F, G = decoupled_denominator(R, P, [w1, w2])
+    >>> np.round(G, 3).tolist()
+    [[0.533, 0.149], [0.172, 0.069]]
+    """
+    R, P = pm.as_polynomial_matrix(R).real, pm.as_polynomial_matrix(P).real
+    m = P.shape[1]
+    degrees = pm.column_degrees(P)
+    problems = []
+    if R.shape[1:] != (m, m):
+        problems.append(f"R(s) must be {m}x{m} (as many outputs as inputs); got {R.shape[1]}x{R.shape[2]}")
+    elif np.linalg.matrix_rank(pm.evaluate(R, 0.0)) < m:
+        problems.append("R(0) must be nonsingular (the plant has a transmission zero at 0)")
+    if np.any(degrees != degrees[0]):
+        problems.append(f"every column of P(s) must have the same degree; got {degrees.tolist()}")
+    d = int(degrees[0])
+    w_list = [np.trim_zeros(np.asarray(w, dtype=float), "b") for w in w_polynomials]
+    if len(w_list) != m:
+        problems.append(f"w_polynomials: expected {m} polynomials, got {len(w_list)}")
+    for i, w in enumerate(w_list):
+        if w.size != d + 1 or abs(w[-1] - 1.0) > 1e-12:
+            problems.append(
+                f"w_polynomials[{i}] must be monic of degree {d} (lowest power first); got {w.tolist()}"
+            )
+    if problems:
+        raise DesignError(problems)
+    W = np.zeros((d + 1, m, m))
+    for i, w in enumerate(w_list):
+        W[:, i, i] = w
+    R0 = pm.evaluate(R, 0.0)
+    left = pm.leading_column_matrix(P) @ np.linalg.inv(R0)  # Gamma_c[P] R(0)^-1
+    P_F = np.einsum("ij,kjl,lm->kim", left, W, R0)  # Eq. IV.1.2 (E.4), W(s) = diag(w_i)
+    # The leading coefficient is Gamma_c[P] R(0)^-1 I R(0) = Gamma_c[P]; set it exactly, so that
+    # F = P - P_F has no rounding left at s^d (it would enter Q F and give K(s) a spurious
+    # direct u path, K_(nu-1) ~ 1e-16 instead of 0).
+    P_F[d] = pm.leading_column_matrix(P)
+    G = left @ W[0]  # Eq. IV.1.10: T_c(0) = R(0) P_F(0)^-1 G = I
+    return P_F, G
+
+
+def compensator_from_denominator(R, P, P_F, G, observer_poles, poles=None, q_degree=None, Q=None):
     """Solve ``H(s) R(s) + K(s) P(s) = Q(s) F(s)`` for a given closed-loop denominator P_F(s).
 
     Follows the proof of Theorem III.2.1: ``F = P - P_F`` (Eq. III.3.5), Q(s) from the roots of
     |Q(s)| (Eq. III.4.13), ``Q F = beta S_e`` (Eq. III.4.17), ``[H^, K^] = beta M_e^-1`` on the first
     independent rows of the eliminant matrix (Eq. III.4.11), zero columns re-inserted, then
     unpacked into H(s) and K(s) (Eq. III.4.12).
+
+    H(s) and K(s) always have degree nu - 1. With the thesis' Q(s) (row degree nu - 1) the
+    compensator Q^-1 [K H] is proper, with a direct feedthrough from y. With ``q_degree = nu``
+    it is strictly proper: ``Q F`` then has column degrees ``nu + d_j - 1``, exactly those of the
+    eliminant's ``S_e(s)``, so the same eliminant matrix solves for [H, K]; |Q(s)| has m nu roots.
+
+    Any other row-proper Q(s) with all row degrees k in {nu - 1, nu} may be given instead of the
+    structure of Eq. III.4.13 (``Q``; the digital design's is a delay factor times a
+    :func:`monic_denominator`).
 
     Parameters
     ----------
@@ -350,10 +512,16 @@ def compensator_from_denominator(R, P, P_F, G, observer_poles, poles=None):
         With dc[P - P_F] < dc[P].
     G : array_like, shape (m, m)
         Nonsingular input gain.
-    observer_poles : sequence of complex
-        The m(nu - 1) roots of |Q(s)|.
+    observer_poles : sequence of complex or None
+        The m k roots of |Q(s)| (k = ``q_degree``). When ``Q`` is given they are only kept for
+        reference (None: computed from |Q(s)|).
     poles : sequence of complex, optional
         The roots of |P_F(s)|, kept for reference (computed if not given).
+    q_degree : int, optional
+        k, the row degree of Q(s): nu - 1 (the default, Eq. III.4.13) or nu (strictly proper).
+    Q : array_like, shape (k + 1, m, m), optional
+        Q(s) itself: every row of degree k in {nu - 1, nu}, Gamma_r[Q] nonsingular. Default: Eq.
+        III.4.13's structure with the roots ``observer_poles``.
 
     Returns
     -------
@@ -378,9 +546,19 @@ def compensator_from_denominator(R, P, P_F, G, observer_poles, poles=None):
         )
     if G.shape != (m, m) or np.linalg.matrix_rank(G) < m:
         raise DesignError(f"G must be a nonsingular {m}x{m} matrix; got shape {G.shape}")
-    Q, _ = observer_denominator(observer_poles, m, nu)
+    if q_degree is not None and q_degree not in (nu - 1, nu):
+        raise DesignError(
+            f"q_degree must be nu - 1 = {nu - 1} (proper) or nu = {nu} (strictly proper); got {q_degree!r}"
+        )
+    if Q is None:
+        Q, _ = observer_denominator(observer_poles, m, nu, q_degree=q_degree)
+    else:
+        Q = _checked_observer_matrix(Q, m, nu, q_degree)
+        if observer_poles is None:
+            observer_poles = np.roots(pm.determinant(Q)[::-1])
     QF = pm.multiply(Q, F)
-    # Eq. III.4.17: beta collects the coefficients of Q F column by column, powers 0..d_j+nu-1.
+    # Eq. III.4.17: beta collects the coefficients of Q F column by column, powers 0..d_j+nu-1
+    # (for either row degree of Q: dc_j[Q F] <= q_degree + d_j - 1 <= d_j + nu - 1).
     offsets = np.concatenate([[0], np.cumsum(eliminant.degrees + 1)])
     beta = np.zeros((m, offsets[-1]))
     for j in range(m):
@@ -443,10 +621,18 @@ def place(A, B, C, D, poles, observer_poles, G=None):
     R, P, _ = structure_theorem(A, B, C, D)
     P_F = closed_loop_denominator(P, poles)
     if G is None:
-        p, m = R.shape[1], R.shape[2]
-        R0 = pm.evaluate(R, 0.0)
-        if p == m and np.linalg.matrix_rank(R0) == m:
-            G = unit_dc_gain(R, P_F)
-        else:
-            G = pm.leading_column_matrix(P)
+        G = default_input_gain(R, P, P_F)
     return compensator_from_denominator(R, P, P_F, G, observer_poles, poles=poles)
+
+
+def default_input_gain(R, P, P_F):
+    """:func:`place`'s default G: unit DC gain when p = m and R(0) is nonsingular, else Gamma_c[P].
+
+    "DC" is the indeterminate at 0: s = 0 for a continuous plant, delta = 0 (z = 1) for a plant in
+    the delta operator.
+    """
+    p, m = R.shape[1], R.shape[2]
+    R0 = pm.evaluate(R, 0.0)
+    if p == m and np.linalg.matrix_rank(R0) == m:
+        return unit_dc_gain(R, P_F)
+    return pm.leading_column_matrix(P)

@@ -18,6 +18,10 @@ class InvalidPoleSetError(DesignError):
     """A pole set is of the wrong size, not self-conjugate, not finite or not stable."""
 
 
+class InvalidSamplingError(DesignError):
+    """A sample period that is not a finite number > 0, or an unknown discretisation method."""
+
+
 class NotControllableError(DesignError):
     """The pair (A, B) is not completely state controllable, or B is not of full column rank."""
 

@@ -6,7 +6,12 @@ The arm linearised at theta2_eq has (Eq. IV.1.1)
     P(s) = [[s^3 - kd a s^2 - a s, -(kd b s^2 + b s)], [-(kd b s^2 + b s), s^3 - kd c s^2 - c s]]
 
 and the closed-loop denominator of Appendix D, ``G^-1 P_F(s) = -kv diag(w1/c1, w2/c2) [[a, b], [b, c]]``
-(Eq. IV.1.2), gives the decoupled ``T_c(s) = diag(c1/w1(s), c2/w2(s))`` (Eq. IV.1.4). H(s), K(s) and
+(Eq. IV.1.2), gives the decoupled ``T_c(s) = diag(c1/w1(s), c2/w2(s))`` (Eq. IV.1.4). This is
+``P_F(s) = Gamma_c[P] R(0)^-1 W(s) R(0)``, ``G = Gamma_c[P] R(0)^-1 W(0)`` with ``W = diag(w1, w2)``,
+the general form that :func:`controller_fmu.design.decoupled_denominator` computes for the digital
+design (the two agree to rounding, tests/controller_fmu/test_digital_design.py). Here the thesis'
+closed form (Eqs. E.4, IV.1.10) is kept: the loop's decoupling is at the rounding floor (~1e-9,
+test_manipulator.py) and any other arithmetic, though equal to 1e-15, moves it. H(s), K(s) and
 Q(s) then follow from the general machinery of :mod:`controller_fmu.design`, and the sigma's of Eq.
 IV.2.10 are the numerators of Q^-1(s) K(s) and Q^-1(s) H(s) over |Q(s)|.
 """
@@ -17,7 +22,7 @@ from plant_fmu.parameters import TABLE_II_1
 
 from . import polynomial_matrix as pm
 from .design import compensator_from_denominator
-from .errors import DesignError
+from .errors import DesignError, InvalidPoleSetError
 from .poles import validate_pole_set
 
 __all__ = [
@@ -27,6 +32,7 @@ __all__ = [
     "manipulator_factorisation",
     "manipulator_design",
     "sigma_from_numerators",
+    "validated_pole_triples",
 ]
 
 #: p_d1..p_d6 of Chapter V: w1(s) has the first three, w2(s) the last three (Eq. IV.1.3).
@@ -141,6 +147,26 @@ def _decoupled_denominator(a, b, c, w1, w2):
     return P_F, gamma1
 
 
+def validated_pole_triples(poles, problems):
+    """p_d1..p_d6 as two self-conjugate triples (the roots of w1 and w2, Eq. IV.1.3), or None.
+
+    Appends every problem found to ``problems`` (messages name ``poles``) instead of raising, so
+    that callers can report them together with their other arguments' problems.
+    """
+    try:
+        poles = validate_pole_set(poles, 6, name="poles")
+    except InvalidPoleSetError as error:
+        problems.extend(error.problems)
+        return None
+    triples = []
+    for name, triple in (("p_d1..p_d3 (w1)", poles[:3]), ("p_d4..p_d6 (w2)", poles[3:])):
+        try:
+            triples.append(validate_pole_set(triple, 3, name=f"poles {name}"))
+        except InvalidPoleSetError as error:
+            problems.extend(error.problems)
+    return triples if len(triples) == 2 else None
+
+
 def manipulator_design(
     theta2_eq,
     poles=THESIS_POLES,
@@ -193,10 +219,11 @@ def manipulator_design(
         problems.append(f"kv must be a positive finite number in rad/(V.s); got {kv!r}")
     if problems:
         raise DesignError(problems)
-    poles = validate_pole_set(poles, 6, name="poles")
-    triples = []
-    for name, triple in (("p_d1..p_d3 (w1)", poles[:3]), ("p_d4..p_d6 (w2)", poles[3:])):
-        triples.append(validate_pole_set(triple, 3, name=f"poles {name}"))
+    pole_problems = []
+    triples = validated_pole_triples(poles, pole_problems)
+    if pole_problems:
+        raise InvalidPoleSetError(pole_problems)
+    poles = np.concatenate(triples)
     w1, w2 = (pm.polynomial_from_roots(t) for t in triples)  # Eq. IV.1.3 / E.2
     a, b, c, kd = linear_coefficients(theta2_eq, params)
     R, P = manipulator_factorisation(a, b, c, kd, kv)

@@ -1,9 +1,9 @@
-"""Validation of pole sets (closed-loop poles and the roots of |Q(s)|)."""
+"""Validation of pole sets: s-plane (closed-loop poles, roots of |Q(s)|) and z-plane (digital design)."""
 import numpy as np
 
 from .errors import InvalidPoleSetError
 
-__all__ = ["validate_pole_set", "CONJUGATE_TOLERANCE"]
+__all__ = ["validate_pole_set", "validate_discrete_pole_set", "CONJUGATE_TOLERANCE"]
 
 #: Two poles are each other's conjugates when they differ by less than this, relative to their size.
 CONJUGATE_TOLERANCE = 1e-9
@@ -57,6 +57,53 @@ def validate_pole_set(poles, count, name="poles"):
     ...
     controller_fmu.errors.InvalidPoleSetError: poles: expected 3 values, got 2; poles: every pole must have a negative real part (Re(s) < 0); got 1
     """
+    return _validate(poles, count, name, _is_unstable_s, "have a negative real part (Re(s) < 0)")
+
+
+def validate_discrete_pole_set(poles, count, name="poles"):
+    """Check a wanted z-plane pole set (inside the unit circle) and return it as a complex array.
+
+    Parameters
+    ----------
+    poles : sequence of complex
+        The z-plane roots wanted; z = 0 (deadbeat) is allowed.
+    count : int
+        How many are needed.
+    name : str
+        The parameter's name in messages.
+
+    Returns
+    -------
+    numpy.ndarray of complex, shape (count,)
+
+    Raises
+    ------
+    InvalidPoleSetError
+        Listing every problem at once: wrong count, non-finite entries, entries without their
+        complex conjugate, entries with ``|z| >= 1``.
+
+    Examples
+    --------
+    >>> validate_discrete_pole_set([0, 0.5], 2).real.tolist()
+    [0.0, 0.5]
+    >>> validate_discrete_pole_set([0.2, -1.0], 2, name="delay_observer_poles")
+    Traceback (most recent call last):
+    ...
+    controller_fmu.errors.InvalidPoleSetError: delay_observer_poles: every pole must lie inside the unit circle (|z| < 1); got -1
+    """
+    return _validate(poles, count, name, _is_unstable_z, "lie inside the unit circle (|z| < 1)")
+
+
+def _is_unstable_s(values):
+    return values.real >= 0
+
+
+def _is_unstable_z(values):
+    return np.abs(values) >= 1
+
+
+def _validate(poles, count, name, is_unstable, stable_region):
+    """Shared checks: count, finiteness, stability region, self-conjugacy; raise once."""
     try:
         values = np.atleast_1d(np.asarray(poles, dtype=complex)).ravel()
     except (TypeError, ValueError) as error:
@@ -68,11 +115,9 @@ def validate_pole_set(poles, count, name="poles"):
     if not np.all(finite):
         problems.append(f"{name}: every pole must be finite; got {_format(values[~finite])}")
     values_finite = values[finite]
-    unstable = values_finite[values_finite.real >= 0]
+    unstable = values_finite[is_unstable(values_finite)]
     if unstable.size:
-        problems.append(
-            f"{name}: every pole must have a negative real part (Re(s) < 0); got {_format(unstable)}"
-        )
+        problems.append(f"{name}: every pole must {stable_region}; got {_format(unstable)}")
     unmatched = _unmatched_conjugates(list(values_finite))
     if unmatched:
         problems.append(

@@ -1,7 +1,8 @@
 """Command line interface ``armcosim`` (also ``python -m cosim``).
 
 Sub-commands: ``design`` (Tables V.1-V.7), ``build`` (the FMUs), ``simulate`` (one co-simulated
-experiment) and ``reproduce`` (all of Chapter V). Angles on the command line are in degrees; all
+experiment), ``export-c`` (the digital controller as a native C FMU) and ``reproduce`` (all of
+Chapter V). Angles on the command line are in degrees; all
 files are SI. Bad input ends with a one-line message and exit status 2, never a traceback.
 """
 import argparse
@@ -20,15 +21,19 @@ from cosim.fmi.build import FMU_NAMES, build_fmus
 from cosim.fmi.results import CsvWriter
 from cosim.thesis.experiments import (
     DEFAULT_COMM_STEP,
+    DESIGN_METHODS,
     RESULT_COLUMNS,
     build_closed_loop_exports,
     check_coupling,
     closed_loop_description,
+    controller_kind,
     coupling_setting,
     plant_offers_extrapolation,
+    sample_period_of,
     simulate_closed_loop,
 )
 from cosim.thesis.figures import four_panel_figure
+from cosim.thesis.native import export_c_controller
 from cosim.thesis.reproduce import reproduce
 from cosim.thesis.signals import RampCommand, StepCommand, StraightLineCommand, TabulatedCommand
 from plant_fmu.kinematics import THESIS_LINE
@@ -142,9 +147,6 @@ def _command_design(arguments):
     return 0
 
 
-PLANT_FMUS = {"nonlinear": "PlanarArm", "linear": "PlanarArmLinear"}
-
-
 def _command_build(arguments):
     paths = build_fmus(Path(arguments.out))
     paths.update(build_closed_loop_exports(Path(arguments.out), paths))
@@ -180,7 +182,21 @@ def _command_signal(arguments, theta0):
     return StepCommand(theta0, (delta1, delta2))
 
 
-def _command_simulate(arguments):
+PLANT_FMUS = {"nonlinear": "PlanarArm", "linear": "PlanarArmLinear"}
+CONTROLLER_FMUS = {"continuous": "PolePlacementController", "digital": "DigitalPolePlacementController"}
+
+
+def _fmu_choice(value, choices, fmus, flag):
+    """The FMU a --plant / --controller value names: one of ours, or an existing .fmu file."""
+    if value in choices:
+        return fmus[choices[value]]
+    path = Path(value)
+    if not (path.suffix.lower() == ".fmu" and path.is_file()):
+        raise CommandLineError(f"{flag} must be {', '.join(choices)} or an existing .fmu file; got {value!r}")
+    return path
+
+
+def _simulation_problems(arguments):
     problems = []
     if not arguments.stop_time > 0:
         problems.append(f"--stop-time must be > 0 s; got {arguments.stop_time}")
@@ -190,42 +206,52 @@ def _command_simulate(arguments):
         problems.append(f"--ramp must be > 0 s; got {arguments.ramp}")
     if arguments.extrapolation not in (0, 1, 2):
         problems.append(f"--extrapolation must be 0, 1 or 2; got {arguments.extrapolation}")
+    if arguments.sample_period is not None and not arguments.sample_period > 0:
+        problems.append(f"--sample-period must be > 0 s; got {arguments.sample_period}")
+    if arguments.controller != "digital" and (arguments.sample_period is not None or arguments.design_method is not None):
+        problems.append("--sample-period and --design-method go with --controller digital")
+    return problems
+
+
+def _command_simulate(arguments):
+    problems = _simulation_problems(arguments)
     if problems:
-        raise CommandLineError("; ".join(problems))
+        raise CommandLineError(problems)
     theta0 = (math.radians(arguments.theta1), math.radians(arguments.theta2))
     command = _command_signal(arguments, theta0)
     with tempfile.TemporaryDirectory(prefix="armcosim-fmus-") as scratch:
         fmus = _fmus(arguments.fmu_dir or scratch)
-        controller = fmus["PolePlacementController"]
-        if arguments.plant in PLANT_FMUS:
-            plant = fmus[PLANT_FMUS[arguments.plant]]
+        plant = _fmu_choice(arguments.plant, PLANT_FMUS, fmus, "--plant")
+        controller = _fmu_choice(arguments.controller, CONTROLLER_FMUS, fmus, "--controller")
+        kind = controller_kind(controller)
+        if kind == "continuous":
+            setting = coupling_setting(arguments.extrapolation, plant_offers_extrapolation(plant))
+            comm_step = DEFAULT_COMM_STEP if arguments.comm_step is None else arguments.comm_step
+            limit = check_coupling(theta0, comm_step, setting, action="warn" if arguments.force else "error")
+            refine = None if arguments.fixed_step else min(1e-5, comm_step)
+            print(
+                f"coupling: Jacobi, communication step {comm_step:g} s (start of the transient refined from "
+                f"{refine if refine else comm_step:g} s), extrapolation plant u {setting.plant}, controller y "
+                f"{setting.y}, K(s)u path {setting.u_path}; predicted stable up to {limit:.3g} s"
+            )
+            options = {"setting": setting}
         else:
-            plant = Path(arguments.plant)
-            if not plant.is_file():
-                raise CommandLineError(f"--plant must be nonlinear, linear or an existing .fmu file; got {arguments.plant!r}")
-        extrapolates = plant_offers_extrapolation(plant)
-        setting = coupling_setting(arguments.extrapolation, extrapolates)
-        comm_step = DEFAULT_COMM_STEP if arguments.comm_step is None else arguments.comm_step
-        limit = check_coupling(theta0, comm_step, setting, action="warn" if arguments.force else "error")
+            # a sampled controller: every input held, steps of the sample period (or T/k), no refinement
+            period = arguments.sample_period or sample_period_of(controller) or DEFAULT_COMM_STEP
+            comm_step = period if arguments.comm_step is None else arguments.comm_step
+            refine = None
+            options = {"sample_period": arguments.sample_period, "design_method": arguments.design_method} \
+                if kind == "digital" else {}
+            method = (arguments.design_method or "delta") if kind == "digital" else "frozen in the FMU"
+            print(f"coupling: Jacobi with held inputs, communication step {comm_step:g} s; controller "
+                  f"{Path(controller).name} sampled every {period:g} s (design {method})")
         output_interval = _output_interval(arguments.output_interval, comm_step)
-        refine = None if arguments.fixed_step else min(1e-5, comm_step)
-        print(
-            f"coupling: Jacobi, communication step {comm_step:g} s (start of the transient refined from "
-            f"{refine if refine else comm_step:g} s), extrapolation plant u {setting.plant}, controller y "
-            f"{setting.y}, K(s)u path {setting.u_path}; predicted stable up to {limit:.3g} s"
-        )
+        system = closed_loop_description(plant, controller, theta0, **options)
         writer = CsvWriter(arguments.out, RESULT_COLUMNS) if arguments.out else None
         started = time.perf_counter()
         try:
-            result = simulate_closed_loop(
-                closed_loop_description(plant, controller, theta0, setting=setting),
-                command,
-                arguments.stop_time,
-                comm_step=comm_step,
-                output_interval=output_interval,
-                writer=writer,
-                initial_step=refine,
-            )
+            result = simulate_closed_loop(system, command, arguments.stop_time, comm_step=comm_step,
+                                          output_interval=output_interval, writer=writer, initial_step=refine)
         finally:
             if writer is not None:
                 writer.close()
@@ -236,13 +262,11 @@ def _command_simulate(arguments):
         if arguments.plot:
             linear = result
             if arguments.plant != "linear":
-                linear_setting = coupling_setting(arguments.extrapolation, True)
+                if kind == "continuous":
+                    options = {"setting": coupling_setting(arguments.extrapolation, True)}
                 linear = simulate_closed_loop(
-                    closed_loop_description(fmus["PlanarArmLinear"], controller, theta0, setting=linear_setting),
-                    command,
-                    arguments.stop_time,
-                    comm_step=comm_step,
-                    output_interval=output_interval,
+                    closed_loop_description(fmus["PlanarArmLinear"], controller, theta0, **options),
+                    command, arguments.stop_time, comm_step=comm_step, output_interval=output_interval,
                     initial_step=refine,
                 )
             times = result["time"]
@@ -252,7 +276,7 @@ def _command_simulate(arguments):
                 result,
                 arguments.plot,
                 f"theta10 = {arguments.theta1:g} deg, theta20 = {arguments.theta2:g} deg, "
-                f"{_describe(arguments)} ({arguments.plant} plant)",
+                f"{_describe(arguments)} ({arguments.plant} plant, {arguments.controller} controller)",
                 command=(times, values[0], values[1]),
                 labels=("linear model", "nonlinear model" if arguments.plant == "nonlinear" else str(arguments.plant)),
             )
@@ -279,6 +303,20 @@ def _output_interval(requested, comm_step):
     if not interval > 0:
         raise CommandLineError(f"--output-interval must be > 0 s; got {interval}")
     return max(1, round(interval / comm_step)) * comm_step
+
+
+def _command_export_c(arguments):
+    theta_eq = (math.radians(arguments.theta1), math.radians(arguments.theta2))
+    poles = parse_complex_list(arguments.poles, "--poles") if arguments.poles else list(THESIS_POLES)
+    observer = (parse_complex_list(arguments.observer_poles, "--observer-poles") if arguments.observer_poles
+                else list(THESIS_OBSERVER_POLES))
+    if not arguments.sample_period > 0:
+        raise CommandLineError(f"--sample-period must be > 0 s; got {arguments.sample_period}")
+    path = export_c_controller(Path(arguments.out), theta_eq, arguments.sample_period, poles=poles,
+                               observer_poles=observer, method=arguments.design_method)
+    print(f"DigitalPolePlacementControllerC: {path} ({arguments.design_method} design, T = {arguments.sample_period:g} s, "
+          f"theta_eq = {arguments.theta1:g}, {arguments.theta2:g} deg)")
+    return 0
 
 
 def _command_reproduce(arguments):
@@ -313,6 +351,14 @@ def build_parser():
     simulate.add_argument("--step2", type=_finite_float("--step2"), help="command step dv2 of joint 2 [deg]")
     simulate.add_argument("--ramp", type=_finite_float("--ramp"), help="reach the step by a ramp of this duration [s]")
     simulate.add_argument("--plant", default="nonlinear", help="nonlinear, linear, or the path of a plant FMU")
+    simulate.add_argument("--controller", default="continuous",
+                          help="continuous (PolePlacementController), digital (DigitalPolePlacementController), "
+                               "or the path of a controller FMU with inputs v1, v2, y1, y2 and outputs u1, u2")
+    simulate.add_argument("--sample-period", type=_finite_float("--sample-period"),
+                          help="digital controller: sample period T [s] (default 0.001); the communication "
+                               "step defaults to it")
+    simulate.add_argument("--design-method", choices=DESIGN_METHODS,
+                          help="digital controller: delta (the redesign, default), zoh or tustin (emulations)")
     simulate.add_argument("--stop-time", type=_finite_float("--stop-time"), default=15.0, help="[s]")
     simulate.add_argument("--comm-step", type=_finite_float("--comm-step"), help="communication step [s]")
     simulate.add_argument("--extrapolation", type=int, default=2, help="input extrapolation order 0, 1 or 2")
@@ -323,6 +369,17 @@ def build_parser():
     simulate.add_argument("--plot", help="PNG of the thesis' four panels")
     simulate.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs")
     simulate.set_defaults(handler=_command_simulate)
+
+    export = commands.add_parser("export-c", help="the digital controller as a native C FMU (no Python at run time)")
+    export.add_argument("--theta1", type=_finite_float("--theta1"), default=0.0, help="theta1_eq [deg]")
+    export.add_argument("--theta2", type=_finite_float("--theta2"), default=0.0, help="theta2_eq [deg]")
+    export.add_argument("--sample-period", type=_finite_float("--sample-period"), required=True, help="T [s]")
+    export.add_argument("--poles", help="six closed-loop poles (s-plane), comma-separated complex literals")
+    export.add_argument("--observer-poles", help="four roots of |Q(s)| (s-plane), comma-separated")
+    export.add_argument("--design-method", choices=DESIGN_METHODS, default="delta",
+                        help="delta (the redesign, default), zoh or tustin (emulations)")
+    export.add_argument("--out", required=True, help="output directory")
+    export.set_defaults(handler=_command_export_c)
 
     study = commands.add_parser("reproduce", help="all of Chapter V: tables, figures, report")
     study.add_argument("--out", required=True, help="output directory")

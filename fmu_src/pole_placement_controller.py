@@ -25,18 +25,10 @@ from operator import mul
 
 import numpy as np
 
+import armcosim_controller_common as common
 import armcosim_fmi_support as fmi
 from controller_fmu import manipulator_design
 from controller_fmu.discretization import polynomial_hold_discretization
-from controller_fmu.manipulator import THESIS_OBSERVER_POLES, THESIS_POLES
-from plant_fmu.parameters import PARAMETER_INFO, ArmParameters
-
-_DESIGN_ARM_FIELDS = ("m1", "m2", "I1", "I2", "lc1", "lc2", "l1", "kf", "ktau")
-_DEFAULT_ARM = ArmParameters()
-_POLE_NAMES = tuple(f"p{i}_{part}" for i in range(1, 7) for part in ("re", "im"))
-_OBS_NAMES = tuple(f"obs{i}" for i in range(1, 5))
-_DESIGN_INPUTS = ("theta2_eq",) + _POLE_NAMES + _OBS_NAMES + ("kv",) + _DESIGN_ARM_FIELDS
-_INPUTS = ("v1", "v2", "y1", "y2")
 
 
 def _sigma_text(k):
@@ -55,36 +47,10 @@ def _sigma_text(k):
 
 
 def _variables():
-    thesis = [complex(p) for p in THESIS_POLES]
-    variables = [
-        fmi.real_input("v1", "rad", "commanded angle of link 1 (absolute)"),
-        fmi.real_input("v2", "rad", "commanded angle of link 2 relative to link 1 (absolute)"),
-        fmi.real_input("y1", "rad", "measured angle of link 1 (absolute), the plant's theta1"),
-        fmi.real_input("y2", "rad", "measured angle of link 2 (absolute), the plant's theta2"),
-        fmi.real_output("u1", "V", "drive 1 voltage, u = G (v - theta_eq) + Q^-1(s)[K(s) u + H(s) y] (Eq. IV.2.5)",
-                        depends_on=_INPUTS, initial_depends_on=_INPUTS + ("theta1_eq",) + _DESIGN_INPUTS),
-        fmi.real_output("u2", "V", "drive 2 voltage, u = G (v - theta_eq) + Q^-1(s)[K(s) u + H(s) y] (Eq. IV.2.5)",
-                        depends_on=_INPUTS, initial_depends_on=_INPUTS + ("theta1_eq",) + _DESIGN_INPUTS),
-        fmi.real_parameter("theta1_eq", 0.0, "rad", "angle of link 1 at the design equilibrium"),
-        fmi.real_parameter("theta2_eq", 0.0, "rad",
-                           "angle of link 2 (relative) at the design equilibrium; the arm is linearised there"),
-    ]
-    for i, pole in enumerate(thesis, start=1):
-        joint = 1 if i <= 3 else 2
-        variables.append(fmi.real_parameter(
-            f"p{i}_re", pole.real, "1/s",
-            f"real part of closed-loop pole p_d{i} (a root of w{joint}(s), Eq. IV.1.3)"))
-        variables.append(fmi.real_parameter(
-            f"p{i}_im", pole.imag, "1/s",
-            f"imaginary part of closed-loop pole p_d{i} (a root of w{joint}(s), Eq. IV.1.3)"))
-    for i, root in enumerate(THESIS_OBSERVER_POLES, start=1):
-        variables.append(fmi.real_parameter(
-            f"obs{i}", float(np.real(root)), "1/s", f"root {i} of |Q(s)| (Eq. IV.1.11), the observer's dynamics"))
-    variables.append(fmi.real_parameter("kv", _DEFAULT_ARM.kv, "rad/(V.s)",
-                                        "drive constant used by the design (Fig. II.1)"))
-    for name in _DESIGN_ARM_FIELDS:
-        unit, text = PARAMETER_INFO[name]
-        variables.append(fmi.real_parameter(name, getattr(_DEFAULT_ARM, name), unit, text))
+    law = "u = G (v - theta_eq) + Q^-1(s)[K(s) u + H(s) y] (Eq. IV.2.5)"
+    variables = common.interface_variables(law, depends_on=common.INPUTS,
+                                           initial_depends_on=common.INPUTS + ("theta1_eq",) + common.DESIGN_INPUTS)
+    variables += common.design_variables()
     variables.append(fmi.integer_parameter(
         "input_extrapolation_order", 0,
         "how y1, y2 are applied over a communication step: 0 held, 1 linear, 2 quadratic extrapolation "
@@ -95,48 +61,15 @@ def _variables():
         "what the K(s)u path assumes the plant does with u over a step: 0 held, 1 linear, 2 quadratic "
         "extrapolation of this FMU's own outputs; must equal the plant's input_extrapolation_order",
         min=0, max=2))
-    for i, j in ((1, 1), (1, 2), (2, 1), (2, 2)):
-        variables.append(fmi.calculated_parameter(
-            f"g{i}{j}", "V/rad", f"element ({i},{j}) of the input gain G (Eq. IV.1.10)",
-            initial_depends_on=_DESIGN_INPUTS))
+    variables += common.gain_variables()
     for k in range(36):
         variables.append(fmi.calculated_parameter(f"sigma{k}", None, f"sigma{k}: " + _sigma_text(k),
-                                                  initial_depends_on=_DESIGN_INPUTS))
+                                                  initial_depends_on=common.DESIGN_INPUTS))
     for k in range(4):
         variables.append(fmi.calculated_parameter(
             f"q{k}", None, f"coefficient of s^{k} in |Q(s)| = s^4 + q3 s^3 + q2 s^2 + q1 s + q0 (Eq. IV.1.11)",
-            initial_depends_on=_OBS_NAMES))
+            initial_depends_on=common.OBS_NAMES))
     return variables
-
-
-def _pole_problems(p):
-    """Problems of the pole parameters, each naming its FMU variables."""
-    problems = []
-    for group, joint in (((1, 2, 3), 1), ((4, 5, 6), 2)):
-        poles = {i: complex(p[f"p{i}_re"], p[f"p{i}_im"]) for i in group}
-        for i, pole in poles.items():
-            if not pole.real < 0.0:
-                problems.append(
-                    f"p{i}_re must be < 0 (pole p_d{i} = {pole.real:g}{pole.imag:+g}j must lie in the "
-                    f"left half plane), got {pole.real!r}")
-        remaining = list(poles.items())
-        while remaining:
-            i, pole = remaining.pop(0)
-            tolerance = 1e-9 * max(1.0, abs(pole))
-            if abs(pole.imag) <= tolerance:
-                continue
-            match = [k for k, (_, other) in enumerate(remaining) if abs(other - pole.conjugate()) <= tolerance]
-            if match:
-                remaining.pop(match[0])
-            else:
-                names = ", ".join(f"p{g}" for g in group)
-                problems.append(
-                    f"p{i}_im: pole p_d{i} = {pole.real:g}{pole.imag:+g}j has no complex-conjugate partner "
-                    f"among {names} (w{joint}(s) of Eq. IV.1.3 must have real coefficients)")
-    for name in _OBS_NAMES:
-        if not p[name] < 0.0:
-            problems.append(f"{name} must be < 0 (a root of |Q(s)| in the left half plane), got {p[name]!r}")
-    return problems
 
 
 class PolePlacementController(fmi.CosimSlave):
@@ -176,16 +109,9 @@ class PolePlacementController(fmi.CosimSlave):
         for name in ("input_extrapolation_order", "u_path_extrapolation_order"):
             if p[name] not in (0, 1, 2):
                 problems.append(f"{name} must be 0, 1 or 2, got {p[name]!r}")
-        problems.extend(_pole_problems(p))
-        try:
-            params = ArmParameters(kv=p["kv"], **{name: p[name] for name in _DESIGN_ARM_FIELDS})
-        except ValueError as error:
-            problems.extend(getattr(error, "problems", [str(error)]))
-            params = None
+        poles, observer, params = common.design_arguments(p, problems)
         if problems:
             raise fmi.FmuError(problems)
-        poles = [complex(p[f"p{i}_re"], p[f"p{i}_im"]) for i in range(1, 7)]
-        observer = [p[name] for name in _OBS_NAMES]
         design = manipulator_design(p["theta2_eq"], poles=poles, observer_poles=observer, params=params,
                                     kv=p["kv"])
         Ac, Bc, Cc, Dc = (np.asarray(m, dtype=float) for m in design.compensator.state_space())

@@ -13,6 +13,7 @@ MODULES = [
     "controller_fmu.design",
     "controller_fmu.manipulator",
     "controller_fmu.discretization",
+    "controller_fmu.digital",
     "plant_fmu.parameters",
     "plant_fmu.dynamics",
     "plant_fmu.linearization",

@@ -106,10 +106,14 @@ class FmuInstance:
         self.messages.append((int(status), message.decode("utf-8", "replace") if message else ""))
 
     def reason(self):
-        """The FMU's last logged error (else warning), as it said why a call failed; or ``""``."""
-        errors = [text for status, text in self.messages if status >= FMI2_ERROR]
-        warnings = [text for status, text in self.messages if status == FMI2_WARNING]
-        return (errors or warnings or [""])[-1]
+        """Why a call failed, as the FMU logged it: its last fmi2Error message, else its last fatal
+        or warning message, else ``""``. (Our pythonfmu slaves log the cause as an error; pythonfmu
+        then adds a generic fatal line of its own.)"""
+        for wanted in (FMI2_ERROR, FMI2_FATAL, FMI2_WARNING):
+            found = [text for status, text in self.messages if status == wanted]
+            if found:
+                return found[-1]
+        return ""
 
     def _fail(self, call, status, detail=""):
         """Record the failed status and raise with the FMU's own reason; never call the FMU again
@@ -164,7 +168,15 @@ class FmuInstance:
 
     def instantiate(self, logging=True):
         """fmi2Instantiate (logging on: the FMU's reasons for a failure reach :attr:`messages`)."""
-        self._lifecycle("fmi2Instantiate", self._slave.instantiate, callbacks=self._callbacks, loggingOn=logging)
+        try:
+            self._lifecycle("fmi2Instantiate", self._slave.instantiate, callbacks=self._callbacks, loggingOn=logging)
+        except Exception as error:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
+            if isinstance(error, CoSimulationError):
+                raise
+            reason = self.reason()
+            raise CoSimulationError(
+                f"{self.name}: fmi2Instantiate failed" + (f" ({reason})" if reason else f" ({error})")
+            ) from error
         self._component = self._slave.component
         self.instantiated = True
 

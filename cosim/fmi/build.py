@@ -1,8 +1,9 @@
 """Build the project's FMI 2.0 co-simulation FMUs with pythonfmu.
 
-``build_fmus(out_dir)`` writes PlanarArm.fmu, PlanarArmLinear.fmu and PolePlacementController.fmu. Each
-bundles, as pythonfmu project files, the packages ``plant_fmu`` and ``controller_fmu`` and the shared
-slave modules of ``fmu_src`` (``armcosim_fmi_support``, ``armcosim_arm_common``). The build is
+``build_fmus(out_dir)`` writes PlanarArm.fmu, PlanarArmLinear.fmu, PolePlacementController.fmu and
+DigitalPolePlacementController.fmu. Each bundles, as pythonfmu project files, the packages
+``plant_fmu`` and ``controller_fmu`` and the shared slave modules of ``fmu_src``
+(``armcosim_fmi_support``, ``armcosim_arm_common``, ``armcosim_controller_common``). The build is
 deterministic: the model description carries no date and a GUID derived from its content and the
 bundled sources, and the archive is rewritten with sorted entries, fixed timestamps and no byte code.
 No network access.
@@ -31,14 +32,16 @@ _FMU_SRC = _REPO / "fmu_src"
 _FMUS = {
     "PlanarArm": ("planar_arm.py", ("armcosim_arm_common.py",)),
     "PlanarArmLinear": ("planar_arm_linear.py", ("armcosim_arm_common.py",)),
-    "PolePlacementController": ("pole_placement_controller.py", ()),
+    "PolePlacementController": ("pole_placement_controller.py", ("armcosim_controller_common.py",)),
+    "DigitalPolePlacementController": ("digital_pole_placement_controller.py", ("armcosim_controller_common.py",)),
 }
 FMU_NAMES = tuple(_FMUS)
 
 _SUPPORT = "armcosim_fmi_support.py"
 _PACKAGES = ("plant_fmu", "controller_fmu")
 # Top-level module names the build imports (pythonfmu imports the script to read its interface).
-_OUR_MODULES = tuple(Path(s).stem for s, _ in _FMUS.values()) + ("armcosim_fmi_support", "armcosim_arm_common")
+_OUR_MODULES = tuple(Path(s).stem for s, _ in _FMUS.values()) + tuple(
+    {Path(m).stem for _, shared in _FMUS.values() for m in shared}) + ("armcosim_fmi_support",)
 
 logger = logging.getLogger(__name__)
 
@@ -78,7 +81,7 @@ def build_fmus(out_dir, which=None):
     out_dir : str or pathlib.Path
         Output folder (created if missing); existing FMUs of the same names are overwritten.
     which : iterable of str, optional
-        Subset of :data:`FMU_NAMES` (default: all three).
+        Subset of :data:`FMU_NAMES` (default: all).
 
     Returns
     -------

@@ -27,6 +27,7 @@ __all__ = [
     "CoSimulationError",
     "Master",
     "communication_steps",
+    "sampling_problems",
 ]
 
 
@@ -285,11 +286,12 @@ class Master:
         tolerance = 1e-9 * step_size
         for k, (time, step, end) in enumerate(schedule):
             # External inputs for this step: v(t) or, known in advance, v(t + h) (see commands_at).
-            for set_reals, accessor, columns in external:
-                values = accessor.values
-                for j, column in enumerate(columns):
-                    values[j] = column[k]
-                set_reals(accessor)
+            for set_reals, accessor, columns, changes in external:
+                if changes[k]:  # an input keeps its value until set again: set only what changed
+                    values = accessor.values
+                    for j, column in enumerate(columns):
+                        values[j] = column[k]
+                    set_reals(accessor)
             for do_step in do_steps:
                 do_step(time, step)
             # Record before anything is set: an output read after an input was set would reflect
@@ -324,7 +326,15 @@ class Master:
             groups.setdefault(unit.name, (unit, [], []))
             groups[unit.name][1].append(accessor.names[0])
             groups[unit.name][2].append(columns.tolist())
-        return [(unit.set_reals, unit.real_accessor(names), columns) for unit, names, columns in groups.values()]
+        external = []
+        for unit, names, columns in groups.values():
+            table = np.array(columns)
+            # step k sets the inputs if they differ from what step k - 1 set (step 0 always: it follows
+            # the initial values set in initialisation mode, which may differ)
+            changes = np.ones(table.shape[1], dtype=bool)
+            changes[1:] = np.any(table[:, 1:] != table[:, :-1], axis=0)
+            external.append((unit.set_reals, unit.real_accessor(names), columns, changes.tolist()))
+        return external
 
     def _recorders(self, record):
         by_component = {}
@@ -393,6 +403,52 @@ def communication_steps(start, stop, step, initial_step=None, growth=2.0, breakp
         steps.append((grid_time, step, grid_time + step))
         k += 1
     return steps
+
+
+def sampling_problems(steps, sample_period, start=0.0, limit=3):
+    """Why a schedule of communication steps does not fit an FMU that samples every ``sample_period``.
+
+    Such an FMU (DigitalPolePlacementController, its native C twin) accepts steps of T or T/k that do
+    not cross a sample instant ``start + j T``. This finds, before a run, what it would refuse.
+
+    Parameters
+    ----------
+    steps : sequence of (t, h, t + h)
+        As :func:`communication_steps` gives them.
+    sample_period : float
+        T [s].
+    start : float
+    limit : int
+        Report at most this many steps.
+
+    Returns
+    -------
+    list of str
+        Empty if every step fits.
+
+    Examples
+    --------
+    >>> sampling_problems(communication_steps(0.0, 0.004, 0.001), 0.001)
+    []
+    >>> sampling_problems(communication_steps(0.0, 0.003, 0.0015), 0.001, limit=1)
+    ['the communication step 0.0015 s at t = 0 s is not the sample period 0.001 s or a whole fraction of it (T/k)']
+    """
+    T = float(sample_period)
+    problems = []
+    for time, step, end in steps:
+        k = math.floor(T / step + 0.5)
+        tolerance = 1e-9 * max(abs(end), T)
+        if not (k >= 1 and abs(k * step - T) <= 1e-9 * T):
+            problems.append(f"the communication step {step:.6g} s at t = {time:.6g} s is not the sample period "
+                            f"{T:g} s or a whole fraction of it (T/k)")
+        else:
+            instant = start + (math.floor((time - start) / T + 1e-9) + 1) * T
+            if end > instant + tolerance:
+                problems.append(f"the communication step from {time:.6g} s to {end:.6g} s crosses the sample "
+                                f"instant {instant:.6g} s (sample period {T:g} s)")
+        if len(problems) >= limit:
+            break
+    return problems
 
 
 def _output_times(start, stop, interval, breakpoints=(), fine_output=None):

@@ -19,6 +19,7 @@ __all__ = [
     "TABLE_V8_CASES",
     "TABLE_V8_FIGURES",
     "STOP_TIME",
+    "DIGITAL_V8_PERIOD",
     "Case",
     "chapter_v_cases",
 ]
@@ -31,6 +32,8 @@ TABLE_V8_CASES = (
     (0, 135, 10), (0, 135, 30), (0, 135, 50),
     (0, -45, 10), (0, -45, 30),
 )
+#: The digital controller's sample period in the second Table V.8 [s] (1 kHz).
+DIGITAL_V8_PERIOD = 1e-3
 #: Figure numbers of the Table V.8 rows (Figs. V.1-V.14 in order).
 TABLE_V8_FIGURES = tuple(f"V.{k}" for k in range(1, 15))
 STOP_TIME = 15.0
@@ -59,9 +62,12 @@ class Case:
     duration : float
         Ramp time or line duration [s].
     comm_step : float, optional
-        Communication step [s]; default the coupling's default.
+        Communication step [s]; default the coupling's default (a digital controller: its T).
     reference : bool
         Also compute the monolithic reference loop.
+    controller : {"continuous", "digital"}
+        PolePlacementController, or DigitalPolePlacementController at ``sample_period`` with
+        ``design_method`` (held inputs).
     """
 
     name: str
@@ -77,6 +83,9 @@ class Case:
     extrapolation: int = 2
     refine: bool = True
     torque_model: int = 0  # PlanarArm's torque_model: 0 the thesis' linear spring, 1 saturating
+    controller: str = "continuous"  # or "digital": DigitalPolePlacementController at sample_period
+    sample_period: Optional[float] = None
+    design_method: str = "delta"
 
     def command(self):
         theta0 = tuple(math.radians(a) for a in self.theta0_deg)
@@ -99,6 +108,10 @@ def chapter_v_cases(quick=False):
             cases.append(Case(f"V8_{theta1}_{theta2}_{dv}_{plant}", (theta1, theta2), "step", (dv, dv), plant))
     if quick:
         return cases
+    for theta1, theta2, dv in rows:  # Table V.8 once more, the delta redesign at 1 kHz
+        for plant in ("linear", "nonlinear"):
+            cases.append(Case(f"D8_{theta1}_{theta2}_{dv}_{plant}", (theta1, theta2), "step", (dv, dv), plant,
+                              reference=False, controller="digital", sample_period=DIGITAL_V8_PERIOD))
     for plant in ("linear", "nonlinear"):
         cases.append(Case(f"V15_ramp_{plant}", (0, 0), "ramp", (50, 50), plant, duration=0.625))
         cases.append(Case(f"V18_joint1_{plant}", (0, 0), "step", (50, 0), plant))

@@ -21,7 +21,7 @@ from controller_fmu import THESIS_OBSERVER_POLES, THESIS_POLES, manipulator_desi
 from cosim.analysis.coupling import CouplingSetting, stability_limit
 from cosim.errors import InputError
 from cosim.fmi.container import write_container_fmu
-from cosim.fmi.master import Master
+from cosim.fmi.master import Master, communication_steps, sampling_problems
 from cosim.fmi.ssp import write_ssp
 from cosim.fmi.system import Component, Connection, SystemDescription
 from plant_fmu.linearization import linearize
@@ -47,6 +47,10 @@ __all__ = [
 #: 2.5e-4 deg of the continuous loop (the coupling-error table of `armcosim reproduce`).
 DEFAULT_COMM_STEP = 5e-4
 DEFAULT_EXTRAPOLATION_ORDER = 2
+#: The coupling of a sampled controller: every input held (plain FMI), nothing extrapolated.
+HELD = CouplingSetting(0, 0, 0)
+#: DigitalPolePlacementController's design_method values, in order (0, 1, 2).
+DESIGN_METHODS = ("delta", "zoh", "tustin")
 #: Fixed communication step of ClosedLoop.fmu and ClosedLoop.ssp [s].
 CLOSED_LOOP_STEP = 2.5e-4
 #: Fraction of the predicted stability limit above which a communication step is refused.
@@ -152,6 +156,47 @@ def check_coupling(theta_eq, comm_step, setting, design=None, params=TABLE_II_1,
     return limit
 
 
+def controller_kind(controller_fmu):
+    """How a controller FMU couples, from its model description.
+
+    Returns
+    -------
+    str
+        ``"continuous"`` (PolePlacementController: extrapolation settings on both sides),
+        ``"digital"`` (DigitalPolePlacementController: a design made at initialisation for its
+        ``sample_period``, with held inputs), or ``"fixed"`` (any other FMU with the interface v1, v2,
+        y1, y2 -> u1, u2, e.g. DigitalPolePlacementControllerC: its design is its own; the plant holds u).
+
+    Raises
+    ------
+    CouplingError
+        If the FMU lacks the interface.
+    """
+    variables = {v.name: v for v in read_model_description(str(controller_fmu)).modelVariables}
+    missing = [name for name in ("v1", "v2", "y1", "y2") if variables.get(name) is None or variables[name].causality != "input"]
+    missing += [name for name in ("u1", "u2") if variables.get(name) is None or variables[name].causality != "output"]
+    if missing:
+        raise CouplingError(
+            f"{controller_fmu}: a controller FMU needs the inputs v1, v2, y1, y2 and the outputs u1, u2 "
+            f"[rad, V]; missing or of another causality: {', '.join(missing)}"
+        )
+    if "u_path_extrapolation_order" in variables:
+        return "continuous"
+    if "design_method" in variables and "p1_re" in variables:
+        return "digital"
+    return "fixed"
+
+
+def sample_period_of(controller_fmu, start_values=None):
+    """The sample period [s] of a sampled controller FMU (its ``sample_period``), or None."""
+    if start_values and "sample_period" in start_values:
+        return float(start_values["sample_period"])
+    for variable in read_model_description(str(controller_fmu)).modelVariables:
+        if variable.name == "sample_period" and variable.start is not None:
+            return float(variable.start)
+    return None
+
+
 def closed_loop_description(
     plant_fmu,
     controller_fmu,
@@ -162,6 +207,8 @@ def closed_loop_description(
     kv=None,
     setting=None,
     plant_start_values=None,
+    sample_period=None,
+    design_method=None,
 ):
     """The plant-controller loop of Figure IV.1 as a :class:`SystemDescription`.
 
@@ -172,22 +219,55 @@ def closed_loop_description(
         Initial joint angles [rad] (the plant's ``theta1_0``, ``theta2_0``).
     theta_eq : pair of float, optional
         Design equilibrium [rad]; default ``theta0``.
+    poles, observer_poles, kv : optional
+        The design (a controller of kind "continuous" or "digital", see :func:`controller_kind`).
     setting : CouplingSetting, optional
-        Default: the quadratic scheme if the plant offers extrapolation, else held u / linear y.
+        Continuous controller only. Default: the quadratic scheme if the plant offers
+        extrapolation, else held u / linear y. A sampled controller couples with held inputs.
+    sample_period : float, optional
+        Digital controller: T [s] (default: the FMU's, 1 ms).
+    design_method : {"delta", "zoh", "tustin"}, optional
+        Digital controller: the design (default the FMU's, delta).
+
+    Raises
+    ------
+    CouplingError
+        An inconsistent choice (extrapolation the plant cannot do, digital options for a
+        continuous controller, ...).
     """
     theta_eq = tuple(theta0) if theta_eq is None else tuple(theta_eq)
+    kind = controller_kind(controller_fmu)
     extrapolates = plant_offers_extrapolation(plant_fmu)
+    problems = []
+    if kind != "digital" and (sample_period is not None or design_method is not None):
+        problems.append(f"sample_period and design_method are for DigitalPolePlacementController; "
+                        f"{Path(controller_fmu).name} is a {kind} controller")
+    if kind != "continuous" and setting is not None and (setting.plant, setting.y, setting.u_path) != (0, 0, 0):
+        problems.append(f"a sampled controller couples with held inputs; got {setting}")
+    if design_method is not None and design_method not in DESIGN_METHODS:
+        problems.append(f"design_method must be one of {', '.join(DESIGN_METHODS)}; got {design_method!r}")
+    if problems:
+        raise CouplingError(problems)
     if setting is None:
-        setting = coupling_setting(DEFAULT_EXTRAPOLATION_ORDER, extrapolates)
+        setting = coupling_setting(DEFAULT_EXTRAPOLATION_ORDER, extrapolates) if kind == "continuous" else HELD
     plant_values = {"theta1_0": float(theta0[0]), "theta2_0": float(theta0[1])}
     if extrapolates:
         plant_values["input_extrapolation_order"] = setting.plant
     elif setting.plant != 0:
         raise CouplingError(f"{plant_fmu} offers no input extrapolation; the plant holds u (order 0)")
     plant_values.update(plant_start_values or {})
-    controller_values = controller_start_values(theta_eq, poles, observer_poles, kv)
-    controller_values["input_extrapolation_order"] = setting.y
-    controller_values["u_path_extrapolation_order"] = setting.u_path
+    if kind == "fixed":
+        controller_values = {}  # the FMU's design is frozen into it
+    else:
+        controller_values = controller_start_values(theta_eq, poles, observer_poles, kv)
+    if kind == "continuous":
+        controller_values["input_extrapolation_order"] = setting.y
+        controller_values["u_path_extrapolation_order"] = setting.u_path
+    elif kind == "digital":
+        if sample_period is not None:
+            controller_values["sample_period"] = float(sample_period)
+        if design_method is not None:
+            controller_values["design_method"] = DESIGN_METHODS.index(design_method)
     return SystemDescription(
         components=(
             Component("plant", Path(plant_fmu), plant_values),
@@ -222,12 +302,28 @@ def simulate_closed_loop(
     (``commands_at="end"``, see :meth:`cosim.fmi.master.Master.simulate`); ``"start"`` is the sampled
     scheme of FMPy's container and Ecos. Constant commands give the same result either way.
 
+    A sampled controller (one with a ``sample_period``) takes steps of T or T/k only, the refined
+    start of a transient included: a schedule that does not fit is refused before the run.
+
     Returns
     -------
     numpy.ndarray
         Structured array with RESULT_COLUMNS plus omega1, omega2, x_tip, y_tip and, where the plant
         has them, the steppers' torque angles dtheta_e1, dtheta_e2 (SI units, see UNITS).
+
+    Raises
+    ------
+    CouplingError
+        A communication step (or a step of the refined start) that the sampled controller refuses.
     """
+    controller = system.component("controller")
+    period = sample_period_of(controller.fmu, controller.start_values)
+    if period is not None:
+        breakpoints = tuple(getattr(command, "breakpoints", ()) or ())
+        schedule = communication_steps(0.0, stop_time, comm_step, initial_step, growth, breakpoints)
+        problems = sampling_problems(schedule, period, limit=1)
+        if problems:
+            raise CouplingError(problems + [f"use --comm-step {period:g} (the sample period) or {period:g}/k"])
     master = Master(system)
     try:
         plant = master.units["plant"].variables

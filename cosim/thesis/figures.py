@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-__all__ = ["four_panel_figure", "trajectory_figure", "coupling_error_figure"]
+__all__ = ["four_panel_figure", "trajectory_figure", "coupling_error_figure", "digital_error_figure"]
 
 
 def _pyplot():
@@ -116,6 +116,31 @@ def coupling_error_figure(rows, path, title):
         axis.loglog(steps, errors, "o-", label=scheme)
     axis.set_xlabel("communication step [ms]")
     axis.set_ylabel("max deviation from the monolithic loop [deg]")
+    axis.set_title(title)
+    axis.grid(True, which="both", alpha=0.3)
+    axis.legend(fontsize=8)
+    figure.savefig(path, dpi=90)
+    plt.close(figure)
+    return path
+
+
+def digital_error_figure(rows, path, title, step_deg=10.0):
+    """Deviation from the continuous design [deg] against the sample period, per method and plant.
+
+    ``rows`` are the dicts of :func:`cosim.thesis.reproduce.digital_study`; diverging runs are left out.
+    """
+    plt = _pyplot()
+    figure, axis = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    for method in dict.fromkeys(r["method"] for r in rows):
+        for plant, style in (("linear", "o-"), ("nonlinear", "s--")):
+            points = sorted((r["T"], r["deviation_deg"]) for r in rows
+                            if r["method"] == method and r["plant"] == plant and r["step_deg"] == step_deg
+                            and math.isfinite(r["deviation_deg"]))
+            if points:
+                axis.loglog([T * 1e3 for T, _ in points], [e for _, e in points], style, label=f"{method}, {plant} arm")
+    axis.axhline(0.1, color="k", linestyle=":", linewidth=0.8, label="0.1 deg")
+    axis.set_xlabel("sample period T [ms]")
+    axis.set_ylabel("max deviation from the continuous design [deg]")
     axis.set_title(title)
     axis.grid(True, which="both", alpha=0.3)
     axis.legend(fontsize=8)

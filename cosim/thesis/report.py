@@ -12,7 +12,7 @@ from cosim.analysis.linear_loop import linear_closed_loop, linear_step_info
 from plant_fmu.kinematics import THESIS_LINE
 
 from .cases import TABLE_V8_CASES, TABLE_V8_FIGURES
-from .figures import coupling_error_figure, four_panel_figure, trajectory_figure
+from .figures import coupling_error_figure, digital_error_figure, four_panel_figure, trajectory_figure
 from .metrics import SETTLING_BAND, max_electrical_angle, max_error, table_v8_row
 from .printed import THESIS_DATA, printed_figures, printed_table_v8, printed_tables, read_table
 
@@ -92,8 +92,8 @@ def _tables_section(lines):
         lines += ["", "</details>", ""]
 
 
-def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
-    """Write figures, table_V8.csv and report.md from the case results."""
+def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=None):
+    """Write figures, table_V8.csv and report.md from the case results (and the digital study's rows)."""
     out_dir = Path(out_dir)
     figures = out_dir / "figures"
     figures.mkdir(exist_ok=True)
@@ -198,6 +198,8 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
             lines.append(f"| {scheme} | " + " | ".join(f"{values[h]:.2e}" if math.isfinite(values[h]) else "diverges" for h in steps) + " |")
         jobs.append(delayed(coupling_error_figure)(coupling_rows, figures / "coupling_error.png", "Jacobi coupling error, 10 deg step, linear arm"))
         lines += ["", "![coupling error](figures/coupling_error.png)", ""]
+    if digital_rows:
+        _digital_section(lines, digital_rows, results, figures, jobs)
     _discussion(lines, v8_summary)
     walls = [(name, r["wall"], next(c for c in cases if c.name == name).stop_time) for name, r in results.items() if r.get("wall")]
     if walls:
@@ -211,6 +213,69 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers):
         ]
     (out_dir / "report.md").write_text("\n".join(lines) + "\n")
     dask.compute(*jobs, scheduler="processes" if workers > 1 else "sync", num_workers=workers)
+
+
+def _digital_section(lines, rows, results, figures, jobs):
+    """The digital controller: stability and accuracy against the sample period, and Table V.8 again."""
+    periods = sorted({r["T"] for r in rows})
+    cases = list(dict.fromkeys((r["plant"], r["step_deg"]) for r in rows))
+    lines += [
+        "## The digital controller (DigitalPolePlacementController)",
+        "",
+        "The thesis' design carried over to the ZOH-sampled arm with one sample of computation delay",
+        "(`controller_fmu.digital_design`, method `delta`; `zoh` and `tustin` emulate the continuous compensator",
+        "with python-control's `sample_system`), coupled by plain FMI Jacobi steps with held inputs at its sample",
+        "period T. Max deviation [deg] of both joints from the continuous thesis design (the monolithic loop, same",
+        "plant), step of both joints at theta20 = 0, 5 s, sampled every 10 ms; `unstable`: the sampled linear loop's",
+        "spectral radius is >= 1; `diverges`: the run did not settle.",
+        "",
+        "| method | T [ms] | rho (linear) | " + " | ".join(f"{p} {s:g} deg" for p, s in cases) + " |",
+        "| --- | --- | --- |" + " --- |" * len(cases),
+    ]
+    by_key = {(r["method"], r["T"], r["plant"], r["step_deg"]): r for r in rows}
+    for method in dict.fromkeys(r["method"] for r in rows):
+        for T in periods:
+            radius = by_key[(method, T, cases[0][0], cases[0][1])]["radius"]
+            cells = []
+            for plant, step in cases:
+                value = by_key[(method, T, plant, step)]["deviation_deg"]
+                cells.append(f"{value:.2e}" if math.isfinite(value) else "diverges")
+            stability = f"{radius:.6f}" + ("" if radius < 1 else " (unstable)")
+            lines.append(f"| {method} | {T * 1e3:g} | {stability} | " + " | ".join(cells) + " |")
+    lines += ["", "Slowest sample rate within 0.1 deg of the continuous design (10 deg step, linear and nonlinear arm):", ""]
+    for method in dict.fromkeys(r["method"] for r in rows):
+        good = [T for T in periods
+                if all(by_key[(method, T, plant, 10.0)]["deviation_deg"] <= 0.1 for plant in ("linear", "nonlinear")
+                       if (method, T, plant, 10.0) in by_key)]
+        lines.append(f"- {method}: " + (f"T = {max(good) * 1e3:g} ms ({1 / max(good):g} Hz)" if good else "none of the rates studied"))
+    jobs.append(delayed(digital_error_figure)(rows, figures / "digital_error.png",
+                                              "Digital controller: deviation from the continuous design, 10 deg step"))
+    lines += ["", "![digital controller error](figures/digital_error.png)", ""]
+    # Table V.8 once more, the delta redesign at 1 kHz
+    lines += [
+        "### Table V.8 with the delta redesign at 1 kHz",
+        "",
+        "The same 14 cases with DigitalPolePlacementController (T = 1 ms, held inputs) instead of the continuous",
+        "compensator; `cont` = the continuous design's co-simulated value of the table above.",
+        "",
+        "| theta10 | theta20 | dv | lin PO | lin ST (cont) | nl PO (cont) | nl ST (cont) | max err (cont) | slip (cont) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for theta1, theta2, dv in TABLE_V8_CASES:
+        digital = [results.get(f"D8_{theta1}_{theta2}_{dv}_{plant}") for plant in ("linear", "nonlinear")]
+        continuous = [results.get(f"V8_{theta1}_{theta2}_{dv}_{plant}") for plant in ("linear", "nonlinear")]
+        if None in digital or None in continuous:
+            continue
+        start = (math.radians(theta1), math.radians(theta2))
+        target = (start[0] + math.radians(dv), start[1] + math.radians(dv))
+        ours = table_v8_row(digital[0]["cosim"], digital[1]["cosim"], start, target)
+        cont = table_v8_row(continuous[0]["cosim"], continuous[1]["cosim"], start, target)
+        lines.append(
+            f"| {theta1} | {theta2} | {dv} | {ours['lin_po_deg']:.2f} | {ours['lin_st_s']:.2f} ({cont['lin_st_s']:.2f}) | "
+            f"{ours['nl_po_deg']:.2f} ({cont['nl_po_deg']:.2f}) | {ours['nl_st_s']:.2f} ({cont['nl_st_s']:.2f}) | "
+            f"{abs(ours['max_err_deg']):.3f} ({abs(cont['max_err_deg']):.3f}) | {ours['slip']} ({cont['slip']}) |"
+        )
+    lines.append("")
 
 
 def _deviation_deg(result, reference):

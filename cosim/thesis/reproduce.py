@@ -16,9 +16,10 @@ import dask
 import numpy as np
 from dask.diagnostics import ProgressBar
 
-from controller_fmu import manipulator_design
+from controller_fmu import digital_design, manipulator_design
 from cosim.analysis.coupling import CouplingSetting
 from cosim.analysis.reference import simulate_reference
+from cosim.analysis.sampled_loop import sampled_loop_radius
 from cosim.errors import CoSimulationError, InputError
 from cosim.fmi.build import build_fmus
 from cosim.fmi.results import CsvWriter, read_csv, write_csv
@@ -63,19 +64,28 @@ def run_case(case, fmu_dir, runs_dir):
     else:
         fmu_dir = Path(fmu_dir)
         plant = fmu_dir / ("PlanarArm.fmu" if case.plant == "nonlinear" else "PlanarArmLinear.fmu")
-        system = closed_loop_description(
-            plant, fmu_dir / "PolePlacementController.fmu", theta0, poles=case.poles,
-            setting=coupling_setting(case.extrapolation, True),
-            plant_start_values={"torque_model": case.torque_model} if case.plant == "nonlinear" else None,
-        )
-        comm_step = case.comm_step or DEFAULT_COMM_STEP
+        plant_values = {"torque_model": case.torque_model} if case.plant == "nonlinear" else None
+        if case.controller == "digital":
+            system = closed_loop_description(
+                plant, fmu_dir / "DigitalPolePlacementController.fmu", theta0, poles=case.poles,
+                sample_period=case.sample_period, design_method=case.design_method, plant_start_values=plant_values,
+            )
+            comm_step = case.comm_step or case.sample_period
+            initial_step = None  # the controller only reacts at its sample instants
+        else:
+            system = closed_loop_description(
+                plant, fmu_dir / "PolePlacementController.fmu", theta0, poles=case.poles,
+                setting=coupling_setting(case.extrapolation, True), plant_start_values=plant_values,
+            )
+            comm_step = case.comm_step or DEFAULT_COMM_STEP
+            initial_step = min(1e-5, comm_step) if case.refine else None
         partial = cosim_path.with_suffix(".csv.partial")
         writer = CsvWriter(partial, RECORDED_COLUMNS)
         started = time.perf_counter()
         try:
             cosim = simulate_closed_loop(
                 system, command, case.stop_time, comm_step=comm_step, output_interval=OUTPUT_INTERVAL,
-                writer=writer, initial_step=min(1e-5, comm_step) if case.refine else None,
+                writer=writer, initial_step=initial_step,
                 fine_output=(max(FINE_OUTPUT[0], comm_step), FINE_OUTPUT[1]),
             )
         finally:
@@ -132,6 +142,51 @@ def coupling_study(scheme, fmu_dir):
     return rows
 
 
+#: The digital study: sample periods [s], methods, and the cases (plant, step [deg]) at theta20 = 0.
+DIGITAL_PERIODS = (1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2)
+DIGITAL_METHODS = ("delta", "zoh", "tustin")
+DIGITAL_CASES = (("linear", 10.0), ("nonlinear", 10.0), ("linear", 50.0), ("nonlinear", 50.0))
+DIGITAL_STOP = 5.0
+#: A run that ends further than this from its command counts as not settled (unstable) [deg].
+UNSETTLED_DEG = 1.0
+
+
+def digital_study(method, plant, step_deg, fmu_dir):
+    """The digital controller against the continuous thesis design, for every sample period.
+
+    One method, one plant, one step of both joints at theta20 = 0, 5 s: the max deviation [deg] of
+    the co-simulated loop (DigitalPolePlacementController with held inputs at its sample period)
+    from the monolithic continuous loop, and the spectral radius of the sampled linear loop.
+
+    Returns
+    -------
+    list of dict
+        ``method, plant, step_deg, T, radius, deviation_deg`` (``inf`` where the run diverged or did
+        not settle within UNSETTLED_DEG of the command).
+    """
+    theta0 = (0.0, 0.0)
+    step = math.radians(step_deg)
+    command = StepCommand(theta0, (step, step))
+    reference = simulate_reference(theta0, command, DIGITAL_STOP, OUTPUT_INTERVAL, plant=plant)
+    plant_fmu = Path(fmu_dir) / ("PlanarArm.fmu" if plant == "nonlinear" else "PlanarArmLinear.fmu")
+    rows = []
+    for T in DIGITAL_PERIODS:
+        radius = sampled_loop_radius(digital_design(0.0, T, method=method), theta0)
+        system = closed_loop_description(plant_fmu, Path(fmu_dir) / "DigitalPolePlacementController.fmu", theta0,
+                                         sample_period=T, design_method=method)
+        try:
+            result = simulate_closed_loop(system, command, DIGITAL_STOP, comm_step=T, output_interval=OUTPUT_INTERVAL)
+            deviation = math.degrees(max(float(np.max(np.abs(result[j] - reference[j]))) for j in ("theta1", "theta2")))
+            final = math.degrees(max(abs(result[j][-1] - reference[j][-1]) for j in ("theta1", "theta2")))
+            if not math.isfinite(deviation) or final > UNSETTLED_DEG:
+                deviation = math.inf
+        except CoSimulationError:  # diverged: a non-finite value, or the controller's state overflowed
+            deviation = math.inf
+        rows.append({"method": method, "plant": plant, "step_deg": step_deg, "T": T, "radius": radius,
+                     "deviation_deg": deviation})
+    return rows
+
+
 def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
     """Run all of Chapter V into ``out_dir``: runs/, table_V8.csv, figures, report.md.
 
@@ -158,13 +213,16 @@ def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
     tasks = [dask.delayed(run_case)(case, fmu_dir, runs_dir) for case in cases]
     schemes = () if quick else COUPLING_SCHEMES
     tasks += [dask.delayed(coupling_study)(scheme, fmu_dir) for scheme in schemes]
+    digital = () if quick else [(m, p, s) for m in DIGITAL_METHODS for p, s in DIGITAL_CASES]
+    tasks += [dask.delayed(digital_study)(m, p, s, fmu_dir) for m, p, s in digital]
     print(f"running {len(tasks)} tasks on {workers} processes ...")
     with ProgressBar(dt=1.0):
         outcomes = dask.compute(*tasks, scheduler="processes", num_workers=workers)
-    coupling_rows = [row for rows in outcomes[len(cases):] for row in rows] or None
+    coupling_rows = [row for rows in outcomes[len(cases): len(cases) + len(schemes)] for row in rows] or None
+    digital_rows = [row for rows in outcomes[len(cases) + len(schemes):] for row in rows] or None
     results = {outcome["name"]: outcome for outcome in outcomes[: len(cases)]}
     elapsed = time.perf_counter() - started
-    write_report(out_dir, cases, results, coupling_rows, elapsed, workers)
+    write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=digital_rows)
     print(
         f"wrote {out_dir / 'report.md'}, {out_dir / 'table_V8.csv'} and {out_dir / 'figures'}: "
         f"simulations {elapsed:.1f} s, in all {time.perf_counter() - started:.1f} s"

@@ -385,7 +385,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     c->env = functions ? functions->componentEnvironment : NULL;
     c->log_error = 1; /* errors are always reported (FMI 2.0, section 2.1.3) */
     c->log_discard = loggingOn ? 1 : 0;
-    c->log_events = loggingOn ? 1 : 0;
+    /* per-sample event messages cost a logger call each: only on request (fmi2SetDebugLogging) */
+    c->log_events = 0;
     reset_state(&c->st);
     return c;
 }

@@ -1,9 +1,9 @@
-"""Session fixtures: the three FMUs extracted once (built once by tests/conftest.py)."""
+"""Session fixtures: the FMUs extracted once (built once by tests/conftest.py)."""
 import pytest
 
 from .fmpy_harness import Extracted
 
-# fmu_paths (the three FMUs built once per session) lives in tests/conftest.py
+# fmu_paths (the FMUs built once per session) lives in tests/conftest.py
 
 
 @pytest.fixture(scope="session")

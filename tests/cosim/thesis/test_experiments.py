@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pythonfmu import FmuBuilder
 
 from controller_fmu import manipulator_design
 from cosim.analysis.coupling import CouplingSetting, stability_limit
@@ -31,14 +30,6 @@ def deviation_deg(first, second):
     return math.degrees(
         max(np.max(np.abs(first["theta1"] - second["theta1"])), np.max(np.abs(first["theta2"] - second["theta2"])))
     )
-
-
-@pytest.fixture(scope="module")
-def third_party_plant(tmp_path_factory):
-    """A plant FMU that holds its inputs and knows nothing of our extrapolation."""
-    script = Path(__file__).parent / "third_party" / "third_party_arm.py"
-    destination = tmp_path_factory.mktemp("third_party")
-    return Path(FmuBuilder.build_FMU(script, dest=destination))
 
 
 @pytest.mark.parametrize("plant", ["nonlinear", "linear"])

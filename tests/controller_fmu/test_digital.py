@@ -1,0 +1,616 @@
+"""The digital pole-placement controller (controller_fmu.digital).
+
+The second method throughout is the sampled loop assembled by hand: the linear arm (or a random
+plant) sampled with a zero-order hold straight from scipy.linalg.expm, closed with the controller's
+difference equation ``s_(k+1) = s_k + T (A s_k + B e_k)``, ``u_k = C s_k``. Nothing of the design's
+code path (delta_sampling, structure theorem, eliminant, realisation) enters it.
+
+Run as a script (``python tests/controller_fmu/test_digital_design.py``) to print the numbers
+behind the assertions: pole errors, the step-response deviations per sample period for every
+method, and their stability.
+"""
+import itertools
+import math
+
+import control
+import numpy as np
+import pytest
+import scipy.linalg
+from scipy.optimize import linear_sum_assignment
+
+from controller_fmu import (
+    THESIS_POLES,
+    DesignError,
+    DigitalDesign,
+    InvalidPoleSetError,
+    InvalidSamplingError,
+    decoupled_denominator,
+    digital_design,
+    digital_place,
+    eliminant_matrix,
+    manipulator_design,
+    observer_denominator,
+    structure_theorem,
+)
+from controller_fmu import polynomial_matrix as pm
+from controller_fmu.companion_form import controllable_companion_form
+from controller_fmu.digital import delta_from_s, delta_from_z, delta_sampling
+from controller_fmu.manipulator import manipulator_factorisation
+from plant_fmu.linearization import linear_coefficients, linearize
+from plant_fmu.parameters import TABLE_II_1
+
+ARM_ANGLES_DEG = (0.0, 30.0, 90.0, 135.0, -45.0)
+ARM_PERIODS = (1e-4, 1e-3, 1e-2)
+STEP_PERIODS = (10e-3, 5e-3, 2e-3, 1e-3, 0.5e-3, 0.2e-3, 0.1e-3)
+STEP_DEG = 10.0
+STEP_DURATION = 5.0
+TABLE_V7_POLES = (-3.2 - 0.2j, -3.2 + 0.2j, -90.0, -3.0 - 1.0j, -3.0 + 1.0j, -80.0)
+#: (name, theta20 [deg], kv, poles) of Tables V.1-V.7 (V.2-V.5 were computed with kv = 0.684).
+TABLE_CASES = (
+    ("V.1", 0.0, 34.2, THESIS_POLES),
+    ("V.2", 30.0, 0.684, THESIS_POLES),
+    ("V.3", 90.0, 0.684, THESIS_POLES),
+    ("V.4", 135.0, 0.684, THESIS_POLES),
+    ("V.5", -45.0, 0.684, THESIS_POLES),
+    ("V.6", 32.61, 34.2, THESIS_POLES),
+    ("V.7", 0.0, 34.2, TABLE_V7_POLES),
+)
+
+
+# --- the second method: the sampled loop by hand ----------------------------------------------
+
+
+def _zoh(A, B, T):
+    """Phi = e^(AT), Gamma = int_0^T e^(A tau) d tau B, from one expm (independent of the design)."""
+    n, m = B.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n], block[:n, n:] = A * T, B * T
+    exponential = scipy.linalg.expm(block)
+    return exponential[:n, :n], exponential[:n, n:]
+
+
+def _sampled_loop(design, A, B, C, D):
+    """The z-form loop of the ZOH-sampled plant and the controller's difference equation.
+
+    Plant ``x_(k+1) = Phi_p x_k + Gamma_p u_k``, ``y_k = C x_k + D u_k``; controller
+    ``s_(k+1) = s_k + T (A_c s_k + B_c [y_k; v_k])``, ``u_k = C_c s_k``. Returns the matrices of
+    ``[x; s]_(k+1) = L [x; s]_k + L_v v_k`` and ``y_k = L_y [x; s]_k``.
+    """
+    T = design.sample_period
+    Phi_p, Gamma_p = _zoh(A, B, T)
+    p = C.shape[0]
+    B_y, B_v = design.B[:, :p], design.B[:, p:]
+    identity = np.eye(design.state_size)
+    L = np.block(
+        [
+            [Phi_p, Gamma_p @ design.C],
+            [T * B_y @ C, identity + T * (design.A + B_y @ D @ design.C)],
+        ]
+    )
+    L_v = np.vstack([np.zeros((A.shape[0], B_v.shape[1])), T * B_v])
+    L_y = np.hstack([C, D @ design.C])
+    return L, L_v, L_y
+
+
+def _delta_pole_errors(design, A, B, C, D):
+    """|delta_eig - delta_wanted| / max(|delta_wanted|, 1) pole by pole, matched one to one.
+
+    Eigenvalues of (L - I)/T rather than of L: they are (z - 1)/T, and the slow poles, a cluster
+    within 4e-4 of z = 1 at T = 1e-4, keep their relative accuracy there.
+    """
+    L, _, _ = _sampled_loop(design, A, B, C, D)
+    T = design.sample_period
+    eigenvalues = np.linalg.eigvals((L - np.eye(L.shape[0])) / T)
+    wanted = (design.discrete_poles - 1.0) / T
+    assert eigenvalues.size == wanted.size
+    rows, columns = linear_sum_assignment(np.abs(eigenvalues[:, None] - wanted[None, :]))
+    return np.abs(eigenvalues[rows] - wanted[columns]) / np.maximum(np.abs(wanted[columns]), 1.0)
+
+
+def _characteristic_ratio(design, A, B, C, D):
+    """max |det(zI - L) / prod(z - wanted) - 1| on the circle |z| = 1.5 (size + 1 points).
+
+    The characteristic polynomial, free of the eigenvalues' sensitivity to repeated poles; a
+    z-plane check (it sees a pole's error in z, not relative to its distance from z = 1).
+    """
+    L, _, _ = _sampled_loop(design, A, B, C, D)
+    wanted = design.discrete_poles
+    size = wanted.size
+    points = 1.5 * np.exp(2j * np.pi * (np.arange(size + 1) + 0.5) / (size + 1))
+    return max(
+        abs(np.linalg.det(z * np.eye(size) - L) / np.prod(z - wanted) - 1.0) for z in points
+    )
+
+
+def _arm(theta2_deg):
+    return linearize(0.0, math.radians(theta2_deg), TABLE_II_1)
+
+
+# --- a. the arm's sampled loop has exactly the discrete poles ---------------------------------
+
+
+@pytest.mark.parametrize("T", ARM_PERIODS)
+@pytest.mark.parametrize("theta2_deg", ARM_ANGLES_DEG)
+def test_sampled_arm_loop_has_exactly_the_discrete_poles(theta2_deg, T):
+    design = digital_design(math.radians(theta2_deg), T)
+    plant = _arm(theta2_deg)
+    assert design.discrete_poles.size == 14 and design.state_size == 8
+    errors = _delta_pole_errors(design, *plant)
+    assert np.max(errors) < 5e-7, errors  # measured <= 5e-8 (the slow poles; delta relative)
+    assert _characteristic_ratio(design, *plant) < 1e-9
+    assert np.max(np.abs(design.discrete_poles)) < 1.0
+
+
+def test_discrete_poles_are_the_documented_set():
+    T = 2e-3
+    design = digital_design(0.3, T, delay_observer_poles=(0.1, -0.2))
+    expected = np.concatenate(
+        [np.exp(np.array(THESIS_POLES) * T), np.exp(np.array([-0.5, -1.0, -1.1, -1.5]) * T), [0.1, -0.2, 0, 0]]
+    )
+    np.testing.assert_allclose(design.discrete_poles, expected, rtol=0, atol=1e-15)
+    errors = _delta_pole_errors(design, *linearize(0.0, 0.3, TABLE_II_1))
+    assert np.max(errors) < 5e-7
+
+
+def test_delta_compensator_is_strictly_proper_with_Q_of_degree_nu():
+    design = digital_design(0.0, 1e-3)
+    compensator = design.compensator
+    assert compensator.nu == 3 and compensator.q_degree == 3
+    assert eliminant_matrix(compensator.R, compensator.P).matrix.shape == (12, 12)
+    assert pm.determinant_degree(compensator.Q) == 6
+    _, _, _, D_w = compensator.state_space()
+    assert np.all(D_w == 0.0)
+    # the polynomial identity of Theorem III.2.1, in delta
+    left = pm.add(pm.multiply(compensator.H, compensator.R), pm.multiply(compensator.K, compensator.P))
+    right = pm.multiply(compensator.Q, compensator.F)
+    scale = np.max(np.abs(right))
+    np.testing.assert_allclose(pm.subtract(left, right)[: right.shape[0]], 0.0, atol=1e-12 * scale)
+
+
+def test_sampled_plant_tends_to_the_thesis_factorisation_eq_IV_1_1():
+    theta2 = math.radians(30.0)
+    R_closed, P_closed = manipulator_factorisation(*linear_coefficients(theta2, TABLE_II_1), TABLE_II_1.kv)
+    A, B, C, D = linearize(0.0, theta2, TABLE_II_1)
+    previous = np.inf
+    for T in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+        R, P, indices = structure_theorem(*delta_sampling(A, B, T), C, D)
+        assert indices.tolist() == [3, 3]
+        R_error = np.max(np.abs(pm.subtract(R, R_closed))) / np.max(np.abs(R_closed))
+        P_error = np.max(np.abs(pm.subtract(P, P_closed))) / np.max(np.abs(P_closed))
+        error = max(R_error, P_error)
+        # first order in T: measured 1.9 T/s at 1 ms, 1.06 T/s below 0.1 ms
+        assert error < previous and error < 3.0 * T
+        previous = error
+
+
+def test_delta_sampling_has_no_cancellation():
+    A, B, _, _ = _arm(0.0)
+    for T in (1e-2, 1e-5, 1e-8):
+        A_d, B_d = delta_sampling(A, B, T)
+        Phi, Gamma = _zoh(A, B, T)
+        np.testing.assert_allclose(T * B_d, Gamma, rtol=1e-12, atol=1e-14 * np.max(np.abs(Gamma)))
+        if T >= 1e-5:  # (Phi - I)/T itself has lost digits below
+            np.testing.assert_allclose(A_d, (Phi - np.eye(6)) / T, rtol=1e-6, atol=1e-9 * np.max(np.abs(A)))
+    # T -> 0: A_d -> A to first order, without the noise of (Phi - I)/T
+    A_d, _ = delta_sampling(A, B, 1e-10)
+    np.testing.assert_allclose(A_d, A, rtol=0, atol=1e-5 * np.max(np.abs(A)))
+
+
+def test_unit_dc_gain_of_the_sampled_loop():
+    design = digital_design(math.radians(90.0), 5e-3)
+    L, L_v, L_y = _sampled_loop(design, *_arm(90.0))
+    dc_gain = L_y @ np.linalg.solve(np.eye(L.shape[0]) - L, L_v)
+    np.testing.assert_allclose(dc_gain, np.eye(2), atol=1e-9)
+
+
+def test_difference_equation_forms_agree():
+    design = digital_design(0.2, 2e-3)
+    T = design.sample_period
+    np.testing.assert_allclose(design.Phi, np.eye(design.state_size) + T * design.A, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(design.Gamma, T * design.B, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(design.C, np.hstack([np.zeros((2, 6)), np.eye(2)]))
+    rng = np.random.default_rng(3)
+    state = design.initial_state()
+    for _ in range(5):
+        e = rng.normal(size=4)
+        np.testing.assert_allclose(design.update(state, e), design.Phi @ state + design.Gamma @ e, rtol=1e-10)
+        state = design.update(state, e)
+    assert np.all(design.output(design.initial_state()) == 0.0)
+
+
+def test_Q_is_a_delay_factor_times_the_observer_Q():
+    """Q = (delta I - Lambda) Q_o; deadbeat: delta I - Lambda = (delta + 1/T) I = (z/T) I."""
+    T = 1e-3
+    design = digital_design(0.0, T)
+    o = delta_from_s([-0.5, -1.0, -1.1, -1.5], T).real
+    expected = np.zeros((4, 2, 2))  # diag((d + 1/T)(d - o1)(d - o2), (d + 1/T)(d - o3)(d - o4))
+    expected[:, 0, 0] = np.poly([-1 / T, o[0], o[1]])[::-1]
+    expected[:, 1, 1] = np.poly([-1 / T, o[2], o[3]])[::-1]
+    np.testing.assert_allclose(design.compensator.Q, expected, rtol=1e-12, atol=1e-12 * np.max(np.abs(expected)))
+    complex_pair = digital_design(0.0, T, delay_observer_poles=(0.1 + 0.1j, 0.1 - 0.1j))
+    np.testing.assert_allclose(
+        pm.determinant(complex_pair.compensator.Q),
+        pm.polynomial_from_roots(
+            np.concatenate([delta_from_s([-0.5, -1.0, -1.1, -1.5], T), delta_from_z([0.1 + 0.1j, 0.1 - 0.1j], T)])
+        ),
+        rtol=1e-10,
+    )
+    assert np.max(_delta_pole_errors(complex_pair, *_arm(0.0))) < 5e-6  # measured 1.4e-9
+
+
+def test_thesis_structure_of_Q_is_ill_conditioned():
+    """Eq. III.4.13's Q of degree nu solves the same identity but needs ~1e4 times larger [H, K]."""
+    factored = digital_design(0.0, 1e-3)
+    thesis = digital_design(0.0, 1e-3, q_structure="thesis")
+    Q = thesis.compensator.Q
+    np.testing.assert_array_equal(Q[0, 1, 0], -1.0)  # Eq. III.4.13: -1 below the diagonal
+    np.testing.assert_allclose(pm.determinant(Q), pm.determinant(factored.compensator.Q), rtol=1e-9)
+    assert np.max(np.abs(thesis.compensator.HK)) > 1e3 * np.max(np.abs(factored.compensator.HK))
+
+
+# --- b. random plants: digital_place ----------------------------------------------------------
+
+
+def _random_pole_set(rng, count):
+    poles = []
+    while len(poles) < count:
+        if count - len(poles) >= 2 and rng.random() < 0.5:
+            pair = complex(-rng.uniform(0.5, 2.0), rng.uniform(0.3, 1.5))
+            poles += [pair, pair.conjugate()]
+        else:
+            poles.append(-rng.uniform(0.5, 2.0))
+    return poles
+
+
+def _random_cases(count=30, seed=2024):
+    """Random controllable, observable plants, n <= 6, m, p <= 2, T in [0.01, 0.3] s.
+
+    As in test_design.py, draws whose companion transformation (condition > 1e3) or eliminant
+    (> 1e4) of the sampled plant is ill-conditioned, or whose loop is huge (norm > 1e6), are
+    skipped: their eigenvalues say more about floating point than about the design.
+    """
+    rng = np.random.default_rng(seed)
+    cases = []
+    while len(cases) < count:
+        n = int(rng.integers(1, 7))
+        m = int(rng.integers(1, min(2, n) + 1))
+        p = int(rng.integers(1, 3))
+        A = rng.normal(size=(n, n)) / np.sqrt(n)
+        B, C = rng.normal(size=(n, m)), rng.normal(size=(p, n))
+        D = rng.normal(size=(p, m)) if rng.random() < 0.3 else np.zeros((p, m))
+        T = float(rng.uniform(0.01, 0.3))
+        A_d, B_d = delta_sampling(A, B, T)
+        form = controllable_companion_form(A_d, B_d, C, D)
+        eliminant = eliminant_matrix(*structure_theorem(A_d, B_d, C, D)[:2])
+        if eliminant.defect or np.linalg.cond(form.transformation) > 1e3 or np.linalg.cond(eliminant.reduced) > 1e4:
+            continue
+        poles, observer = _random_pole_set(rng, n), _random_pole_set(rng, m * (eliminant.nu - 1))
+        delay = rng.uniform(-0.5, 0.5, size=m) if rng.random() < 0.5 else None
+        design = digital_place(A, B, C, D, T, poles, observer, delay_observer_poles=delay)
+        if np.linalg.norm(_sampled_loop(design, A, B, C, D)[0]) > 1e6:
+            continue
+        cases.append((A, B, C, D, design))
+    return cases
+
+
+RANDOM_CASES = _random_cases()
+
+
+@pytest.mark.parametrize(
+    "case", RANDOM_CASES, ids=[f"n{c[0].shape[0]}m{c[1].shape[1]}p{c[2].shape[0]}" for c in RANDOM_CASES]
+)
+def test_random_plant_loop_has_exactly_the_discrete_poles(case):
+    A, B, C, D, design = case
+    n, m = B.shape
+    nu = design.compensator.nu
+    assert design.discrete_poles.size == n + m * (nu + 1)
+    # the characteristic polynomial, well-conditioned (measured <= 1e-11) ...
+    assert _characteristic_ratio(design, A, B, C, D) < 1e-9
+    # ... and the eigenvalues, which repeated poles (z = 0 delay and held-u poles) make sensitive
+    assert np.max(_delta_pole_errors(design, A, B, C, D)) < 2e-5  # measured <= 6.9e-6
+    if C.shape[0] == m:  # unit DC gain (at z = 1) by default
+        L, L_v, L_y = _sampled_loop(design, A, B, C, D)
+        dc_gain = L_y @ np.linalg.solve(np.eye(L.shape[0]) - L, L_v)
+        np.testing.assert_allclose(dc_gain, np.eye(m), atol=1e-6)
+
+
+def test_digital_place_section_III_5():
+    A = np.array([[2.0, 3.0], [1.0, 0.0]])
+    B, C, D = np.array([[1.0], [0.0]]), np.array([[1.0, 2.0]]), np.zeros((1, 1))
+    design = digital_place(A, B, C, D, 0.1, [-3, -4], [-5], delay_observer_poles=[0.3])
+    np.testing.assert_allclose(
+        np.sort(design.discrete_poles.real), np.sort([0.0, 0.3, *np.exp(np.array([-3.0, -4.0, -5.0]) * 0.1)]), atol=1e-15
+    )
+    assert np.max(_delta_pole_errors(design, A, B, C, D)) < 1e-10
+
+
+# --- c. the step response tends to the continuous thesis design -------------------------------
+
+
+def _simulate(L, L_v, L_y, v, steps, chunk=64, start=None):
+    """y_0..y_steps of ``x_(k+1) = L x_k + L_v v``, ``y_k = L_y x_k``, x_0 = start (default 0), for
+    constant v.
+
+    The same recursion, ``chunk`` samples per numpy call: y_(k+j) = L_y (L^j x_k + sum_(i<j) L^i
+    L_v v) for j < chunk (a plain loop over 50 000 samples takes a second).
+    """
+    size = L.shape[0]
+    drive = L_v @ v
+    powers, sums = np.empty((chunk, size, size)), np.empty((chunk, size))
+    powers[0], sums[0] = np.eye(size), 0.0
+    for j in range(1, chunk):
+        powers[j], sums[j] = L @ powers[j - 1], L @ sums[j - 1] + drive
+    output_map, output_drive = L_y @ powers, sums @ L_y.T
+    advance, advance_drive = L @ powers[-1], L @ sums[-1] + drive
+    state = np.zeros(size) if start is None else np.asarray(start, dtype=float)
+    blocks = []
+    for _ in range(steps // chunk + 1):
+        blocks.append(output_map @ state + output_drive)
+        state = advance @ state + advance_drive
+    return np.concatenate(blocks)[: steps + 1]
+
+
+def _continuous_step(theta2_deg, T, steps):
+    """The continuous closed loop of manipulator_design at the sample instants (exact for a step)."""
+    plant = _arm(theta2_deg)
+    A, B, C, D = manipulator_design(math.radians(theta2_deg)).compensator.closed_loop_system(*plant)
+    Phi, Gamma = _zoh(A, B, T)
+    step = np.radians([STEP_DEG, STEP_DEG])
+    outputs = _simulate(Phi, Gamma, C, step, steps)
+    return outputs + (D @ step)[None, :]
+
+
+def step_deviation(method, T, theta2_deg=0.0):
+    """max |theta_sampled - theta_continuous| [deg] over 5 s of a 10 deg step on both joints; and
+    the spectral radius of the sampled loop.
+
+    The command is known in advance: at t_k the controller is given v(t_(k+1)) = theta_eq + 10 deg,
+    and at the start (t_0, an FMU's initialisation) v(t_0): the controller starts from
+    ``s_0 = S0 e_0``, so its first output already answers the step, as the continuous design does.
+    """
+    design = digital_design(math.radians(theta2_deg), T, method=method)
+    plant = _arm(theta2_deg)
+    L, L_v, L_y = _sampled_loop(design, *plant)
+    steps = round(STEP_DURATION / T)
+    radius = float(np.max(np.abs(np.linalg.eigvals(L))))
+    v = np.radians([STEP_DEG, STEP_DEG])
+    start = np.concatenate([np.zeros(plant[0].shape[0]), design.initial_state(np.concatenate([np.zeros(2), v]))])
+    with np.errstate(over="ignore", invalid="ignore"):
+        sampled = _simulate(L, L_v, L_y, v, steps, start=start)
+    deviation = np.max(np.abs(sampled - _continuous_step(theta2_deg, T, steps)))
+    return math.degrees(deviation) if np.isfinite(deviation) else math.inf, radius
+
+
+def test_delta_step_response_tends_to_the_continuous_design():
+    deviations = []
+    for T in STEP_PERIODS:
+        deviation, radius = step_deviation("delta", T)
+        assert radius < 1.0, (T, radius)
+        deviations.append(deviation)
+    assert all(later < earlier for earlier, later in itertools.pairwise(deviations)), deviations
+    assert deviations[STEP_PERIODS.index(1e-3)] < 0.002  # measured 8.8e-4 deg (goal 0.02)
+    assert deviations[0] < 0.2  # stable and close at T = 10 ms: measured 0.047 deg
+
+
+# --- d. the continuous special case of decoupled_denominator ----------------------------------
+
+
+def _closed_form_E4_IV_1_10(a, b, c, kv, poles):
+    """P_F(s) of Eq. E.4 and G of Eq. IV.1.10, written out as the thesis does."""
+    w1, w2 = pm.polynomial_from_roots(poles[:3]), pm.polynomial_from_roots(poles[3:])
+    gamma1 = a * c - b * b
+    P_F = np.zeros((4, 2, 2))
+    P_F[:, 0, 0] = (a * c * w1 - b * b * w2) / gamma1
+    P_F[:, 0, 1] = b * c * (w1 - w2) / gamma1
+    P_F[:, 1, 0] = a * b * (w2 - w1) / gamma1
+    P_F[:, 1, 1] = (a * c * w2 - b * b * w1) / gamma1
+    c1, c2 = -np.prod(poles[:3]).real, -np.prod(poles[3:]).real  # Eqs. D.2.7-D.2.8
+    G = np.array([[-c * c1, b * c2], [b * c1, -a * c2]]) / (kv * gamma1)
+    return P_F, G
+
+
+@pytest.mark.parametrize("name, theta2_deg, kv, poles", TABLE_CASES, ids=[c[0] for c in TABLE_CASES])
+def test_decoupled_denominator_is_the_thesis_choice(name, theta2_deg, kv, poles):
+    a, b, c, kd = linear_coefficients(math.radians(theta2_deg), TABLE_II_1)
+    R, P = manipulator_factorisation(a, b, c, kd, kv)
+    w = [pm.polynomial_from_roots(poles[:3]), pm.polynomial_from_roots(poles[3:])]
+    P_F, G = decoupled_denominator(R, P, w)
+    P_F_thesis, G_thesis = _closed_form_E4_IV_1_10(a, b, c, kv, np.asarray(poles))
+    np.testing.assert_allclose(P_F, P_F_thesis, rtol=1e-12, atol=1e-12 * np.max(np.abs(P_F_thesis)))
+    np.testing.assert_allclose(G, G_thesis, rtol=1e-12)
+    design = manipulator_design(math.radians(theta2_deg), poles=poles, kv=kv)
+    np.testing.assert_allclose(design.compensator.P_F, P_F, rtol=1e-12, atol=1e-12 * np.max(np.abs(P_F)))
+    np.testing.assert_allclose(design.G, G, rtol=1e-12)
+    if name == "V.1":  # printed .5335, .1486, .1718, .0689
+        np.testing.assert_allclose(G.ravel(), [0.5335, 0.1486, 0.1718, 0.0689], rtol=5e-3, atol=5e-4)
+
+
+def test_decoupled_denominator_refuses_what_it_cannot_decouple():
+    R, P = manipulator_factorisation(*linear_coefficients(0.0, TABLE_II_1), 34.2)
+    w = pm.polynomial_from_roots([-1, -2, -3])
+    with pytest.raises(DesignError) as info:
+        decoupled_denominator(np.zeros((1, 2, 2)), P, [w, w[:3], 2 * w])
+    message = str(info.value)
+    assert "R(0) must be nonsingular" in message
+    assert "w_polynomials[1] must be monic of degree 3" in message
+    assert "w_polynomials[2] must be monic of degree 3" in message
+    with pytest.raises(DesignError, match="expected 2 polynomials, got 1"):
+        decoupled_denominator(R, P, [w])
+
+
+# --- generalised design.py: Q of any row degree, state_space of Q^-1 [K H] ----------------------
+
+
+def test_observer_denominator_of_degree_nu_has_the_roots():
+    roots = [-0.5, -1.0, -1.1, -1.5, -7.0, -8.0]
+    Q, _ = observer_denominator(roots, 2, 3, q_degree=3)
+    assert Q.shape == (4, 2, 2)
+    np.testing.assert_allclose(pm.determinant(Q), pm.polynomial_from_roots(roots), rtol=1e-13)
+    np.testing.assert_array_equal(pm.leading_row_matrix(Q), np.eye(2))
+
+
+@pytest.mark.parametrize("q_structure", ["factored", "thesis"])
+def test_state_space_realises_Q_inverse_K_H(q_structure):
+    compensator = digital_design(0.4, 5e-3, q_structure=q_structure).compensator
+    A_w, B_w, C_w, D_w = compensator.state_space()
+    assert A_w.shape == (6, 6) and np.all(D_w == 0.0)
+    N = np.concatenate([compensator.K, compensator.H], axis=2)
+    for point in (-7.0 + 3.0j, 50.0j, 300.0):
+        realised = C_w @ np.linalg.solve(point * np.eye(6) - A_w, B_w)
+        fraction = np.linalg.solve(pm.evaluate(compensator.Q, point), pm.evaluate(N, point))
+        np.testing.assert_allclose(realised, fraction, rtol=1e-8 * (1e4 if q_structure == "thesis" else 1))
+
+
+def test_continuous_state_space_unchanged_for_the_thesis_degree():
+    compensator = manipulator_design(0.0).compensator
+    assert compensator.q_degree == compensator.nu - 1 == 2
+    A_c, _, _, D_c = compensator.state_space()
+    assert A_c.shape == (4, 4) and np.any(D_c[:, 2:] != 0)
+
+
+def test_q_degree_outside_nu_minus_1_and_nu_is_refused():
+    from controller_fmu import compensator_from_denominator
+
+    compensator = manipulator_design(0.0).compensator
+    with pytest.raises(DesignError, match="q_degree must be nu - 1 = 2 .* or nu = 3"):
+        compensator_from_denominator(
+            compensator.R, compensator.P, compensator.P_F, compensator.G, [-1] * 8, q_degree=4
+        )
+
+
+# --- e. validation ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "arguments, error, message",
+    [
+        ({"sample_period": math.nan}, InvalidSamplingError, r"sample_period must be a finite number > 0 \[s\]; got nan"),
+        ({"sample_period": -1e-3}, InvalidSamplingError, "sample_period must be a finite number > 0 .* got -0.001"),
+        ({"sample_period": math.inf}, InvalidSamplingError, "sample_period must be a finite number > 0"),
+        ({"sample_period": 0.0}, InvalidSamplingError, "sample_period must be a finite number > 0"),
+        ({"method": "euler"}, InvalidSamplingError, "method must be one of 'delta', 'zoh', 'tustin'; got 'euler'"),
+        ({"poles": THESIS_POLES[:5]}, InvalidPoleSetError, "poles: expected 6 values, got 5"),
+        (
+            {"poles": (-3.2 - 0.2j, -3.2 + 0.2j, 900, -3 - 1j, -3 + 1j, -800)},
+            InvalidPoleSetError,
+            r"poles: every pole must have a negative real part \(Re\(s\) < 0\); got 900",
+        ),
+        ({"poles": (-1, -2, math.nan, -1, -2, -3)}, InvalidPoleSetError, "poles: every pole must be finite"),
+        ({"observer_poles": (-1, -2, -3)}, InvalidPoleSetError, "observer_poles: expected 4 values, got 3"),
+        (
+            {"delay_observer_poles": (0.0, 1.0)},
+            InvalidPoleSetError,
+            r"delay_observer_poles: every pole must lie inside the unit circle \(\|z\| < 1\); got 1",
+        ),
+        (
+            {"delay_observer_poles": (0.5j, 0.2)},
+            InvalidPoleSetError,
+            "delay_observer_poles: the set must be self-conjugate",
+        ),
+        ({"q_structure": "companion"}, DesignError, "q_structure must be one of 'factored', 'thesis'"),
+        ({"kv": -1.0}, DesignError, "kv must be a positive finite number"),
+    ],
+)
+def test_bad_arguments_raise_a_typed_error_naming_the_parameter(arguments, error, message):
+    call = {"theta2_eq": 0.0, "sample_period": 1e-3} | arguments
+    with pytest.raises(error, match=message) as info:
+        digital_design(**call)
+    assert isinstance(info.value, ValueError)
+
+
+def test_every_problem_is_reported_at_once():
+    with pytest.raises(DesignError) as info:
+        digital_design(math.nan, -1.0, poles=(-1, -2), method="bilinear", delay_observer_poles=(2.0, 0.0))
+    problems = info.value.problems
+    assert len(problems) == 5, problems  # theta2_eq, sample_period, method, poles, delay poles
+    assert type(info.value) is DesignError  # problems of several kinds: their common base
+    with pytest.raises(InvalidSamplingError) as info:
+        digital_design(0.0, math.nan, method="bilinear")
+    assert len(info.value.problems) == 2
+
+
+def test_digital_place_validation():
+    A, B, C, D = np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]]), np.zeros((1, 1))
+    with pytest.raises(DesignError) as info:
+        digital_place(A, B, C, D, -0.1, [-1], [-2], delay_observer_poles=[1.5])
+    assert len(info.value.problems) == 3
+    with pytest.raises(InvalidPoleSetError, match="observer_poles: expected 1 values, got 2"):
+        digital_place(A, B, C, D, 0.1, [-1, -2], [-2, -3])
+
+
+# --- f. emulation: zoh and tustin -------------------------------------------------------------
+
+
+@pytest.mark.parametrize("method", ["zoh", "tustin", "delta"])
+def test_difference_equation_is_the_sampled_compensator_with_one_sample_delay(method):
+    """u from the DigitalDesign equals the recursion of the brief run on python-control's matrices."""
+    T = 1e-3
+    design = digital_design(0.0, T, method=method)
+    if method == "delta":  # the delta compensator in z form
+        A_w, B_w, C_w, D_w = design.compensator.state_space()
+        Ad, Bd, Cd, Dd = np.eye(6) + T * A_w, T * B_w, C_w, D_w
+        G = design.G
+    else:
+        continuous = design.continuous_design
+        sampled = control.sample_system(control.ss(*continuous.compensator.state_space()), T, method=method)
+        Ad, Bd, Cd, Dd = sampled.A, sampled.B, sampled.C, sampled.D
+        G = continuous.G
+    rng = np.random.default_rng(11)
+    inputs = rng.normal(size=(30, 4)) * 0.01  # [y; v] deviations
+    xi, u = np.zeros(Ad.shape[0]), np.zeros(2)
+    state = design.initial_state()
+    for e in inputs:
+        np.testing.assert_allclose(design.output(state), u, rtol=1e-9, atol=1e-12 * max(1.0, np.max(np.abs(u))))
+        y, v = e[:2], e[2:]
+        xi = Ad @ xi + Bd[:, :2] @ u + Bd[:, 2:] @ y
+        u = np.linalg.solve(np.eye(2) - Dd[:, :2], G @ v + Cd @ xi + Dd[:, 2:] @ y)
+        state = design.update(state, e)
+    assert np.any(u != 0.0)
+
+
+def test_emulation_discrete_poles_and_type():
+    T = 1e-4
+    design = digital_design(0.0, T, method="tustin")
+    assert isinstance(design, DigitalDesign) and design.compensator is None
+    assert design.discrete_poles.size == 12 and design.state_size == 6
+    continuous = design.continuous_design
+    np.testing.assert_allclose(
+        design.discrete_poles[:10],
+        np.exp(np.concatenate([continuous.poles, continuous.observer_poles]) * T),
+        rtol=1e-15,
+    )
+
+
+# --- the module's examples (tests/test_docstring_examples.py lists the other modules) ---------
+
+
+# --- the numbers behind the assertions --------------------------------------------------------
+
+
+def report():
+    """Print the pole errors, the deviation table and the stability of every method."""
+    print("a. arm, max delta-relative pole error of the hand-built sampled loop (factored Q | thesis Q):")
+    for theta2_deg in ARM_ANGLES_DEG:
+        for T in ARM_PERIODS:
+            plant = _arm(theta2_deg)
+            factored = digital_design(math.radians(theta2_deg), T)
+            thesis = digital_design(math.radians(theta2_deg), T, q_structure="thesis")
+            print(
+                f"   theta20 = {theta2_deg:6.1f} deg  T = {T * 1e3:5.1f} ms:  "
+                f"{np.max(_delta_pole_errors(factored, *plant)):.1e}  "
+                f"(char. poly {_characteristic_ratio(factored, *plant):.0e})  |  "
+                f"{np.max(_delta_pole_errors(thesis, *plant)):.1e}"
+            )
+    worst_poles = max(np.max(_delta_pole_errors(c[4], *c[:4])) for c in RANDOM_CASES)
+    worst_ratio = max(_characteristic_ratio(c[4], *c[:4]) for c in RANDOM_CASES)
+    print(f"b. {len(RANDOM_CASES)} random plants: max pole error {worst_poles:.1e}, char. poly {worst_ratio:.1e}")
+    print(f"c./f. 10 deg step, theta20 = 0, {STEP_DURATION:g} s: max |theta - theta_continuous| [deg], spectral radius")
+    for method in ("delta", "zoh", "tustin"):
+        for T in STEP_PERIODS:
+            deviation, radius = step_deviation(method, T)
+            verdict = "stable" if radius < 1 else "UNSTABLE"
+            print(f"   {method:6s} T = {T * 1e3:4.1f} ms: {deviation:10.3e} deg  rho = {radius:.6f}  {verdict}")
+
+
+if __name__ == "__main__":
+    report()

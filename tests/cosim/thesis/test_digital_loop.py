@@ -1,0 +1,109 @@
+"""DigitalPolePlacementController.fmu coupled with plain held inputs: in our master with the linear arm
+(against the exact sampled loop), with the nonlinear arm (against the continuous thesis design), with
+a third-party plant, in Ecos and libcosim through an SSP, and in another tool's container."""
+import math
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from controller_fmu import digital_design
+from cosim.analysis.reference import simulate_reference
+from cosim.analysis.sampled_loop import simulate_sampled_loop
+from cosim.fmi.engines import run_ssp
+from cosim.fmi.ssp import write_ssp
+from cosim.thesis.experiments import CouplingError, closed_loop_description, simulate_closed_loop
+from cosim.thesis.signals import RampCommand, StepCommand
+
+from .test_other_tools import fmucontainer
+
+T = 1e-3
+STEP = math.radians(10.0)
+
+
+def deviation_deg(result, reference, joints=("theta1", "theta2")):
+    """Largest |difference| [deg] at the result's times (the reference interpolated)."""
+    return math.degrees(max(
+        float(np.max(np.abs(result[joint] - np.interp(result["time"], reference["time"], reference[joint]))))
+        for joint in joints
+    ))
+
+
+def digital_run(fmu_paths, plant, theta0, command, stop, comm_step=T, **options):
+    system = closed_loop_description(plant, fmu_paths["DigitalPolePlacementController"], theta0, sample_period=T,
+                                     **options)
+    return simulate_closed_loop(system, command, stop, comm_step=comm_step, output_interval=T)
+
+
+@pytest.mark.parametrize("comm_step", [T, T / 4])
+@pytest.mark.parametrize("theta2_deg, command_kind", [(30.0, "step"), (90.0, "ramp")])
+def test_with_the_linear_arm_the_loop_is_the_exact_sampled_loop(fmu_paths, comm_step, theta2_deg, command_kind):
+    """PlanarArmLinear integrates exactly with held u: the co-simulation is the sampled-data loop
+    (the ZOH-sampled arm and the design's difference equation) to rounding."""
+    theta0 = (0.0, math.radians(theta2_deg))
+    command = StepCommand(theta0, (STEP, STEP)) if command_kind == "step" else RampCommand(theta0, (STEP, -STEP), 0.5)
+    result = digital_run(fmu_paths, fmu_paths["PlanarArmLinear"], theta0, command, 3.0, comm_step)
+    exact = simulate_sampled_loop(digital_design(theta0[1], T), theta0, command, 3.0, lead=comm_step)
+    np.testing.assert_allclose(result["time"], exact["time"], atol=1e-12)
+    # rounding only: e^(A T/4) applied four times against e^(A T) once (measured 1.5e-10 rad at T/4)
+    for name in ("theta1", "theta2"):
+        np.testing.assert_allclose(result[name], exact[name], rtol=0, atol=1e-9)  # rad
+    for name in ("u1", "u2"):
+        np.testing.assert_allclose(result[name], exact[name], rtol=0, atol=1e-7)  # V
+
+
+@pytest.mark.parametrize("plant, bound_deg", [("linear", 2e-3), ("nonlinear", 0.5)])
+def test_the_delta_redesign_at_1_kHz_follows_the_continuous_design(fmu_paths, plant, bound_deg):
+    """10 deg step at theta20 = 0: the digital loop against the continuous thesis design (the
+    monolithic loop, same plant). Measured: linear 8.8e-4 deg; nonlinear 0.44 deg, first order in T
+    (the delay-compensating design rejects the arm's Coriolis accelerations ~6 times less well than the
+    continuous design: the report's digital section)."""
+    theta0 = (0.0, 0.0)
+    command = StepCommand(theta0, (STEP, STEP))
+    name = {"linear": "PlanarArmLinear", "nonlinear": "PlanarArm"}[plant]
+    result = digital_run(fmu_paths, fmu_paths[name], theta0, command, 6.0)
+    continuous = simulate_reference(theta0, command, 6.0, 1e-3, plant=plant)
+    assert deviation_deg(result, continuous) < bound_deg
+
+
+def test_a_third_party_plant_that_holds_its_inputs_gives_the_same_loop(fmu_paths, third_party_plant):
+    """Nothing is extrapolated on either side: any plant that holds its inputs couples as ours does."""
+    theta0 = (0.0, 0.0)
+    command = StepCommand(theta0, (STEP, STEP))
+    ours = digital_run(fmu_paths, fmu_paths["PlanarArm"], theta0, command, 2.0)
+    theirs = digital_run(fmu_paths, third_party_plant, theta0, command, 2.0)
+    assert deviation_deg(theirs, ours) < 1e-6  # the two plants' own integration errors
+
+
+def test_a_step_that_does_not_fit_the_sample_period_is_refused(fmu_paths):
+    theta0 = (0.0, 0.0)
+    command = StepCommand(theta0, (STEP, STEP))
+    with pytest.raises(CouplingError, match=r"not the sample period 0\.001 s or a whole fraction"):
+        digital_run(fmu_paths, fmu_paths["PlanarArm"], theta0, command, 1.0, comm_step=3e-4)
+    with pytest.raises(CouplingError, match="sample period"):  # a refined start off the grid
+        system = closed_loop_description(fmu_paths["PlanarArm"], fmu_paths["DigitalPolePlacementController"], theta0)
+        simulate_closed_loop(system, command, 1.0, comm_step=T, initial_step=1e-5 * 3)
+
+
+@pytest.mark.parametrize("engine", ["ecos", "libcosim"])
+def test_the_engines_run_the_digital_loop_as_our_master_does(fmu_paths, tmp_path, engine):
+    pytest.importorskip({"ecos": "ecospy", "libcosim": "libcosimpy"}[engine])
+    theta0 = (0.0, 0.0)
+    system = closed_loop_description(fmu_paths["PlanarArm"], fmu_paths["DigitalPolePlacementController"], theta0)
+    command = StepCommand(theta0, (STEP, STEP))
+    ours = simulate_closed_loop(system, command, 2.0, comm_step=T, output_interval=1e-2, commands_at="start")
+    path = write_ssp(system, tmp_path / "digital.ssp")
+    result = run_ssp(path, engine, T, 2.0, ["plant.theta1", "plant.theta2"], start_values={"v1": STEP, "v2": STEP},
+                     output_interval=1e-2)
+    assert deviation_deg(result, ours) < 1e-9
+
+
+def test_in_another_tools_container_with_default_parameters(fmu_paths, tmp_path):
+    """fmucontainer's Jacobi with held inputs, both FMUs with their defaults (theta_eq = 0, T = 1 ms),
+    at the sample period: the loop of our own master (the continuous pair there: 2.7 deg off)."""
+    loop = fmucontainer((fmu_paths["PlanarArm"], fmu_paths["DigitalPolePlacementController"]), tmp_path, T)
+    result = simulate_fmu(str(loop), start_values={"v1": STEP, "v2": STEP}, stop_time=6.0, output_interval=T)
+    system = closed_loop_description(fmu_paths["PlanarArm"], fmu_paths["DigitalPolePlacementController"], (0.0, 0.0))
+    ours = simulate_closed_loop(system, StepCommand((0.0, 0.0), (STEP, STEP)), 6.0, comm_step=T, output_interval=T,
+                                commands_at="start")
+    assert deviation_deg(result, ours) < 1e-9
