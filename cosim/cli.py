@@ -36,6 +36,7 @@ from cosim.thesis.figures import four_panel_figure
 from cosim.thesis.native import export_c_controller
 from cosim.thesis.reproduce import reproduce
 from cosim.thesis.signals import RampCommand, StepCommand, StraightLineCommand, TabulatedCommand
+from cosim.thesis.sweep import parse_values, run_sweep, sweep_cases
 from plant_fmu.kinematics import THESIS_LINE
 
 __all__ = ["main", "parse_complex_list", "build_parser", "CommandLineError"]
@@ -319,6 +320,47 @@ def _command_export_c(arguments):
     return 0
 
 
+def _sweep_grid(arguments):
+    """The value lists of the sweep flags (degrees and SI as given) and the names of those swept."""
+    grid = {
+        "theta1": parse_values(arguments.theta1, "--theta1"),
+        "theta2": parse_values(arguments.theta2, "--theta2"),
+        "payload": parse_values(arguments.payload, "--payload"),
+        "controller": parse_values(arguments.controller, "--controller", kind=str),
+    }
+    if arguments.step is not None and (arguments.step1 is not None or arguments.step2 is not None):
+        raise CommandLineError("give --step (both joints) or --step1/--step2, not both")
+    if arguments.step1 is not None or arguments.step2 is not None:
+        grid["step1"] = parse_values(arguments.step1 or "0", "--step1")
+        grid["step2"] = parse_values(arguments.step2 or "0", "--step2")
+    else:
+        grid["step1"] = parse_values(arguments.step or "10", "--step")
+        grid["step2"] = None
+    grid["comm_step"] = parse_values(arguments.comm_step, "--comm-step") if arguments.comm_step else [None]
+    grid["sample_period"] = (parse_values(arguments.sample_period, "--sample-period") if arguments.sample_period
+                             else [1e-3])
+    grid["poles"] = ([parse_complex_list(text, "--poles") for text in arguments.poles.split(";")]
+                     if arguments.poles else [list(THESIS_POLES)])
+    swept = {name for name, values in grid.items() if values is not None and len(values) > 1}
+    if grid["step2"] is not None:
+        swept |= {"step1", "step2"}
+    return grid, swept
+
+
+def _command_sweep(arguments):
+    grid, swept = _sweep_grid(arguments)
+    cases = sweep_cases(**grid)
+    out = Path(arguments.out)
+    fmus = _fmus(arguments.fmu_dir or out / "fmus")
+    print(f"sweep: {len(cases)} cases ({', '.join(sorted(swept)) or 'one point'}) into {out}; "
+          f"{'scheduler ' + arguments.scheduler if arguments.scheduler else 'a local Dask cluster'}")
+    rows = run_sweep(cases, out, Path(fmus["PlanarArm"]).parent, swept=swept, scheduler=arguments.scheduler,
+                     workers=arguments.workers, stop_time=arguments.stop_time)
+    failed = [row for row in rows if row["stable"] != "Y"]
+    print(f"wrote {out / 'sweep.csv'}: {len(rows)} rows, {len(failed)} unstable or failed")
+    return 0
+
+
 def _command_reproduce(arguments):
     return reproduce(Path(arguments.out), workers=arguments.workers, quick=arguments.quick, fmu_dir=arguments.fmu_dir)
 
@@ -380,6 +422,25 @@ def build_parser():
                         help="delta (the redesign, default), zoh or tustin (emulations)")
     export.add_argument("--out", required=True, help="output directory")
     export.set_defaults(handler=_command_export_c)
+
+    sweep = commands.add_parser(
+        "sweep", help="Table V.8 rows over a grid of cases, on Dask (write --name=value for values starting with -)")
+    sweep.add_argument("--theta1", default="0", help="theta10 [deg]: a,b,c or start:stop:step")
+    sweep.add_argument("--theta2", default="0", help="theta20 [deg]: a,b,c or start:stop:step")
+    sweep.add_argument("--step", help="step of both joint commands [deg] (default 10)")
+    sweep.add_argument("--step1", help="step of joint 1 [deg] (with --step2: their product)")
+    sweep.add_argument("--step2", help="step of joint 2 [deg]")
+    sweep.add_argument("--payload", default="0", help="point mass at the tip [kg] (the design does not know it)")
+    sweep.add_argument("--poles", help="pole sets separated by ';', each six complex literals separated by ','")
+    sweep.add_argument("--comm-step", help="communication step [s] (default: the controller's default)")
+    sweep.add_argument("--controller", default="continuous", help="continuous, digital, or both: continuous,digital")
+    sweep.add_argument("--sample-period", help="digital controller: T [s] (default 0.001)")
+    sweep.add_argument("--stop-time", type=_finite_float("--stop-time"), default=15.0, help="[s] (Table V.8: 15)")
+    sweep.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT")
+    sweep.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
+    sweep.add_argument("--out", required=True, help="output directory (sweep.csv, cases/); a rerun resumes")
+    sweep.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs (default OUT/fmus)")
+    sweep.set_defaults(handler=_command_sweep)
 
     study = commands.add_parser("reproduce", help="all of Chapter V: tables, figures, report")
     study.add_argument("--out", required=True, help="output directory")

@@ -6,6 +6,8 @@ exactly for the held or extrapolated input polynomial. With the default ``max_su
 ``plant_fmu.accuracy``) the angle error stays below 1e-6 rad per simulated second whatever the
 communication step. Built by ``cosim.fmi.build`` with pythonfmu; module name unique across our FMUs.
 """
+from math import isfinite
+
 import armcosim_arm_common as arm
 import armcosim_fmi_support as fmi
 from plant_fmu.dynamics import DEFAULT_MAX_SUBSTEP, TORQUE_MODELS, make_rk4_stepper, make_torque_function
@@ -64,7 +66,15 @@ class PlanarArm(arm.ArmSlave):
     def step(self, t, h):
         c = self.input_coefficients(t)
         n = len(c)
-        self._x = self._advance(self._x, c[0:n:2], c[1:n:2], h, self._max_substep)
+        try:
+            x = self._advance(self._x, c[0:n:2], c[1:n:2], h, self._max_substep)
+        except (ValueError, OverflowError) as error:  # math.cos of an angle grown to inf
+            self._fail(f"fmi2DoStep: the arm's state diverged in the step from t = {t!r} s ({error}): "
+                       "the loop is unstable")
+        if not all(map(isfinite, x)):
+            self._fail(f"fmi2DoStep: the arm's state is not finite after the step from t = {t!r} s: the loop "
+                       "is unstable")
+        self._x = x
 
     def absolute_state(self):
         return self._x

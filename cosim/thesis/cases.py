@@ -83,6 +83,7 @@ class Case:
     extrapolation: int = 2
     refine: bool = True
     torque_model: int = 0  # PlanarArm's torque_model: 0 the thesis' linear spring, 1 saturating
+    payload: float = 0.0  # [kg] at the tip of link 2, in the plant only (the design is made without it)
     controller: str = "continuous"  # or "digital": DigitalPolePlacementController at sample_period
     sample_period: Optional[float] = None
     design_method: str = "delta"

@@ -11,6 +11,7 @@ path assumes about u matches what the plant applies: with inputs held by both FM
 our extrapolation (any third-party FMU) holds its inputs; then the controller assumes held u on its
 K(s)u path and extrapolates y linearly (7.3e-4 deg at 0.1 ms, 4.3e-3 deg at 0.5 ms on the linear arm).
 """
+import math
 import warnings
 from pathlib import Path
 
@@ -280,6 +281,55 @@ def closed_loop_description(
             Connection("controller.u2", "plant.u2"),
         ),
         inputs={"v1": "controller.v1", "v2": "controller.v2"},
+    )
+
+
+#: Recording of the cases of Chapter V: every 10 ms, and every 0.5 ms for the first 0.2 s after each
+#: breakpoint: the torque peaks ~6 ms after a step, and the slip criterion must see the peak.
+OUTPUT_INTERVAL = 1e-2
+FINE_OUTPUT = (5e-4, 0.2)
+
+
+def simulate_case(case, fmu_dir, writer=None):
+    """Co-simulate one :class:`cosim.thesis.cases.Case` with the FMUs in ``fmu_dir``.
+
+    The plant is PlanarArm (``case.plant == "nonlinear"``) or PlanarArmLinear with the case's
+    ``payload``; the controller PolePlacementController with the default coupling (start of each
+    transient refined), or DigitalPolePlacementController at the case's sample period with held inputs.
+
+    Returns
+    -------
+    numpy.ndarray
+        As :func:`simulate_closed_loop`, recorded every OUTPUT_INTERVAL and finely after breakpoints.
+
+    Raises
+    ------
+    CoSimulationError
+        If the loop diverges (a non-finite value, or an FMU refuses its inputs).
+    """
+    fmu_dir = Path(fmu_dir)
+    theta0 = tuple(math.radians(a) for a in case.theta0_deg)
+    plant = fmu_dir / ("PlanarArm.fmu" if case.plant == "nonlinear" else "PlanarArmLinear.fmu")
+    plant_values = {"torque_model": case.torque_model} if case.plant == "nonlinear" else {}
+    if case.payload:
+        plant_values["payload"] = case.payload
+    if case.controller == "digital":
+        system = closed_loop_description(
+            plant, fmu_dir / "DigitalPolePlacementController.fmu", theta0, poles=case.poles,
+            sample_period=case.sample_period, design_method=case.design_method, plant_start_values=plant_values,
+        )
+        comm_step = case.comm_step or case.sample_period
+        initial_step = None  # the controller only reacts at its sample instants
+    else:
+        system = closed_loop_description(
+            plant, fmu_dir / "PolePlacementController.fmu", theta0, poles=case.poles,
+            setting=coupling_setting(case.extrapolation, True), plant_start_values=plant_values,
+        )
+        comm_step = case.comm_step or DEFAULT_COMM_STEP
+        initial_step = min(1e-5, comm_step) if case.refine else None
+    return simulate_closed_loop(
+        system, case.command(), case.stop_time, comm_step=comm_step, output_interval=OUTPUT_INTERVAL,
+        writer=writer, initial_step=initial_step, fine_output=(max(FINE_OUTPUT[0], comm_step), FINE_OUTPUT[1]),
     )
 
 

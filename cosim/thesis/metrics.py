@@ -54,6 +54,7 @@ __all__ = [
     "slip_flag",
     "max_electrical_angle",
     "table_v8_row",
+    "table_v8_record",
 ]
 
 
@@ -485,4 +486,25 @@ def table_v8_row(linear, nonlinear, start, target, band=SETTLING_BAND, step_time
         "max_err_deg": max_error(linear, nonlinear).value_deg,
         "slip": slip_flag(nonlinear),
         "max_el_angle_deg": max_electrical_angle(nonlinear),
+    }
+
+
+def table_v8_record(linear, nonlinear, start, target, band=SETTLING_BAND, step_time=0.0):
+    """One row of ``table_V8.csv`` (and of a sweep): :func:`table_v8_row` in the units and roundings
+    of the file, plus the largest torque and torque angle.
+
+    Returns
+    -------
+    dict
+        ``lin_po``, ``nl_po`` [deg, 3 decimals], ``lin_st``, ``nl_st`` [s, 2 decimals], ``max_err``
+        [deg, magnitude, 3 decimals], ``slip`` ("Y"/"N"), ``max_tau`` [N.m, 3 decimals] and
+        ``max_dtheta_e`` [deg(el), 2 decimals] of the nonlinear response.
+    """
+    row = table_v8_row(linear, nonlinear, start, target, band, step_time)
+    return {
+        "lin_po": round(row["lin_po_deg"], 3), "lin_st": round(row["lin_st_s"], 2),
+        "nl_po": round(row["nl_po_deg"], 3), "nl_st": round(row["nl_st_s"], 2),
+        "max_err": round(abs(row["max_err_deg"]), 3), "slip": row["slip"],
+        "max_tau": round(float(np.max(max_abs_torque(nonlinear))), 3),
+        "max_dtheta_e": round(row["max_el_angle_deg"], 2),
     }

@@ -13,7 +13,7 @@ from plant_fmu.kinematics import THESIS_LINE
 
 from .cases import TABLE_V8_CASES, TABLE_V8_FIGURES
 from .figures import coupling_error_figure, digital_error_figure, four_panel_figure, trajectory_figure
-from .metrics import SETTLING_BAND, max_electrical_angle, max_error, table_v8_row
+from .metrics import SETTLING_BAND, max_electrical_angle, max_error, table_v8_record, table_v8_row
 from .printed import THESIS_DATA, printed_figures, printed_table_v8, printed_tables, read_table
 
 __all__ = ["thesis_data_directory", "write_report", "table_comparison"]
@@ -94,6 +94,8 @@ def _tables_section(lines):
 
 def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=None):
     """Write figures, table_V8.csv and report.md from the case results (and the digital study's rows)."""
+    every_result = results
+    results = {name: r for name, r in results.items() if r.get("cosim") is not None}  # the failed are listed
     out_dir = Path(out_dir)
     figures = out_dir / "figures"
     figures.mkdir(exist_ok=True)
@@ -148,14 +150,8 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
         slip_matches += ours["slip"] == printed["slip"]
         relative = abs(ours["max_err_deg"] - ref_err) / abs(ref_err)
         err_within += relative <= 0.02
-        table_rows.append(
-            {
-                "theta10": theta1, "theta20": theta2, "dv": dv,
-                "lin_po": round(ours["lin_po_deg"], 3), "lin_st": round(ours["lin_st_s"], 2),
-                "nl_po": round(ours["nl_po_deg"], 3), "nl_st": round(ours["nl_st_s"], 2),
-                "max_err": round(abs(ours["max_err_deg"]), 3), "slip": ours["slip"],
-            }
-        )
+        record = table_v8_record(linear["cosim"], nonlinear["cosim"], start, target)
+        table_rows.append({"theta10": theta1, "theta20": theta2, "dv": dv, **record})
         lines.append(
             f"| {theta1} | {theta2} | {dv} | {ours['lin_po_deg']:.2f} | {ours['lin_st_s']:.2f} ({printed['lin_st']}) | "
             f"{exact['settling_time_s']:.2f} | "
@@ -168,7 +164,8 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
             f"Figure {figure}: {dv} deg step to both joints around theta10 = {theta1} deg, theta20 = {theta2} deg",
         ))
     with open(out_dir / "table_V8.csv", "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=["theta10", "theta20", "dv", "lin_po", "lin_st", "nl_po", "nl_st", "max_err", "slip"])
+        writer = csv.DictWriter(handle, fieldnames=["theta10", "theta20", "dv", "lin_po", "lin_st", "nl_po", "nl_st",
+                                                    "max_err", "slip", "max_tau", "max_dtheta_e"])
         writer.writeheader()
         writer.writerows(table_rows)
     within_10 = [r for r in table_rows if abs(r["max_err"] - float(thesis[(r["theta10"], r["theta20"], r["dv"])]["max_err"]))
@@ -199,7 +196,7 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
         jobs.append(delayed(coupling_error_figure)(coupling_rows, figures / "coupling_error.png", "Jacobi coupling error, 10 deg step, linear arm"))
         lines += ["", "![coupling error](figures/coupling_error.png)", ""]
     if digital_rows:
-        _digital_section(lines, digital_rows, results, figures, jobs)
+        _digital_section(lines, digital_rows, every_result, figures, jobs)
     _discussion(lines, v8_summary)
     walls = [(name, r["wall"], next(c for c in cases if c.name == name).stop_time) for name, r in results.items() if r.get("wall")]
     if walls:
@@ -265,6 +262,12 @@ def _digital_section(lines, rows, results, figures, jobs):
         digital = [results.get(f"D8_{theta1}_{theta2}_{dv}_{plant}") for plant in ("linear", "nonlinear")]
         continuous = [results.get(f"V8_{theta1}_{theta2}_{dv}_{plant}") for plant in ("linear", "nonlinear")]
         if None in digital or None in continuous:
+            continue
+        failed = [r for r in digital if r["cosim"] is None]
+        if failed:
+            plants = ", ".join(r["name"].rsplit("_", 1)[1] for r in failed)
+            lines.append(f"| {theta1} | {theta2} | {dv} | diverged ({plants} arm: {failed[0]['failure'].splitlines()[0]}) "
+                         "| | | | | |")
             continue
         start = (math.radians(theta1), math.radians(theta2))
         target = (start[0] + math.radians(dv), start[1] + math.radians(dv))

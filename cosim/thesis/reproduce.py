@@ -26,22 +26,18 @@ from cosim.fmi.results import CsvWriter, read_csv, write_csv
 
 from .cases import chapter_v_cases
 from .experiments import (
-    DEFAULT_COMM_STEP,
+    OUTPUT_INTERVAL,
     RECORDED_COLUMNS,
     closed_loop_description,
-    coupling_setting,
+    simulate_case,
     simulate_closed_loop,
 )
 from .printed import missing_data
 from .report import write_report
 from .signals import StepCommand
 
-__all__ = ["run_case", "coupling_study", "reproduce"]
+__all__ = ["run_case", "coupling_study", "digital_study", "reproduce"]
 
-OUTPUT_INTERVAL = 1e-2
-#: The torque peaks ~6 ms after a step: record every 0.5 ms for the first 0.2 s after each
-#: breakpoint, so that the slip criterion sees the peak (the reference samples at 1 ms throughout).
-FINE_OUTPUT = (5e-4, 0.2)
 REFERENCE_INTERVAL = 1e-3
 
 
@@ -62,32 +58,18 @@ def run_case(case, fmu_dir, runs_dir):
     if cosim_path.exists():
         cosim = read_csv(cosim_path)
     else:
-        fmu_dir = Path(fmu_dir)
-        plant = fmu_dir / ("PlanarArm.fmu" if case.plant == "nonlinear" else "PlanarArmLinear.fmu")
-        plant_values = {"torque_model": case.torque_model} if case.plant == "nonlinear" else None
-        if case.controller == "digital":
-            system = closed_loop_description(
-                plant, fmu_dir / "DigitalPolePlacementController.fmu", theta0, poles=case.poles,
-                sample_period=case.sample_period, design_method=case.design_method, plant_start_values=plant_values,
-            )
-            comm_step = case.comm_step or case.sample_period
-            initial_step = None  # the controller only reacts at its sample instants
-        else:
-            system = closed_loop_description(
-                plant, fmu_dir / "PolePlacementController.fmu", theta0, poles=case.poles,
-                setting=coupling_setting(case.extrapolation, True), plant_start_values=plant_values,
-            )
-            comm_step = case.comm_step or DEFAULT_COMM_STEP
-            initial_step = min(1e-5, comm_step) if case.refine else None
         partial = cosim_path.with_suffix(".csv.partial")
+        failed_path = cosim_path.with_suffix(".failed")
+        if failed_path.exists():  # a case that failed before fails again: its reason was kept
+            return {"name": case.name, "cosim": None, "reference": None, "wall": None,
+                    "failure": failed_path.read_text()}
         writer = CsvWriter(partial, RECORDED_COLUMNS)
         started = time.perf_counter()
         try:
-            cosim = simulate_closed_loop(
-                system, command, case.stop_time, comm_step=comm_step, output_interval=OUTPUT_INTERVAL,
-                writer=writer, initial_step=initial_step,
-                fine_output=(max(FINE_OUTPUT[0], comm_step), FINE_OUTPUT[1]),
-            )
+            cosim = simulate_case(case, fmu_dir, writer=writer)
+        except CoSimulationError as error:  # the loop diverged: a finding to report, not a crash
+            failed_path.write_text(str(error))
+            return {"name": case.name, "cosim": None, "reference": None, "wall": None, "failure": str(error)}
         finally:
             writer.close()
         wall = time.perf_counter() - started
@@ -102,7 +84,7 @@ def run_case(case, fmu_dir, runs_dir):
                                            design=design, torque_model=("linear", "saturated")[case.torque_model])
             write_csv(reference, reference_path.with_suffix(".partial"))
             os.replace(reference_path.with_suffix(".partial"), reference_path)
-    return {"name": case.name, "cosim": cosim, "reference": reference, "wall": wall}
+    return {"name": case.name, "cosim": cosim, "reference": reference, "wall": wall, "failure": None}
 
 
 COUPLING_SCHEMES = (

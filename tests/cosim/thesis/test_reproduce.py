@@ -25,7 +25,8 @@ def test_table_V8_slip_column_and_max_error(reproduced):
     thesis = _thesis_rows()
     with open(reproduced / "table_V8.csv") as handle:
         rows = list(csv.DictReader(handle))
-    assert [*rows[0]] == ["theta10", "theta20", "dv", "lin_po", "lin_st", "nl_po", "nl_st", "max_err", "slip"]
+    assert [*rows[0]] == ["theta10", "theta20", "dv", "lin_po", "lin_st", "nl_po", "nl_st", "max_err", "slip", "max_tau",
+                          "max_dtheta_e"]
     assert len(rows) == 3
     for row in rows:
         printed = thesis[(int(row["theta10"]), int(row["theta20"]), int(row["dv"]))]
