@@ -158,19 +158,34 @@ class Compensator:
         C[:, (k - 1) * m :] = np.eye(m)
         return A, B, C, D
 
+    def output_law(self):
+        """The compensator's output solved for u: ``u = U_x x_c + U_y y + U_v v`` (Fig. I.2, Eq. IV.2.5).
+
+        ``u = G v + w`` with ``w = C_c x_c + D_u u + D_y y`` (the realisation of :meth:`state_space`),
+        so ``[U_x, U_y, U_v] = (I - D_u)^-1 [C_c, D_y, G]`` (:func:`output_law`). For the arm, y and v
+        enter as deviations from the design equilibrium.
+
+        Returns
+        -------
+        U_x, U_y, U_v : numpy.ndarray
+            Shapes (m, m k), (m, p), (m, m).
+        """
+        _, _, Cc, Dc = self.state_space()
+        return output_law(Cc, Dc, self.G)
+
     def closed_loop_system(self, A, B, C, D):
         """The loop of plant (A, B, C, D) and this compensator, from v to y, as (A, B, C, D).
 
         A second, state-space route to the closed loop, independent of the polynomial algebra;
         its eigenvalues are the poles and the roots of |Q(s)|.
         """
-        Ac, Bc, Cc, Dc = self.state_space()
+        Ac, Bc, _, _ = self.state_space()
         m = self.inputs
         Bu, By = Bc[:, :m], Bc[:, m:]
-        Du, Dy = Dc[:, :m], Dc[:, m:]
-        # u = G v + Cc xc + Du u + Dy (C x + D u)  =>  u = M (G v + Cc xc + Dy C x)
-        M = np.linalg.inv(np.eye(m) - Du - Dy @ D)
-        u_x, u_c, u_v = M @ Dy @ C, M @ Cc, M @ self.G
+        U_x, U_y, U_v = self.output_law()
+        # u = U_x xc + U_y (C x + D u) + U_v v  =>  u = M (U_x xc + U_y C x + U_v v)
+        M = np.linalg.inv(np.eye(m) - U_y @ D)
+        u_x, u_c, u_v = M @ U_y @ C, M @ U_x, M @ U_v
         y_x, y_c, y_v = C + D @ u_x, D @ u_c, D @ u_v
         A_loop = np.block(
             [[A + B @ u_x, B @ u_c], [Bu @ u_x + By @ y_x, Ac + Bu @ u_c + By @ y_c]]
@@ -178,6 +193,44 @@ class Compensator:
         B_loop = np.vstack([B @ u_v, Bu @ u_v + By @ y_v])
         C_loop = np.hstack([y_x, y_c])
         return A_loop, B_loop, C_loop, y_v
+
+
+def output_law(C_c, D_c, G):
+    """The law ``u = G v + C_c x_c + D_u u + D_y y`` of Figure I.2 solved for u.
+
+    The one definition of the loop closure, for the continuous compensator
+    (:meth:`Compensator.output_law`) and for a sampled one alike.
+
+    Parameters
+    ----------
+    C_c : array_like, shape (m, N)
+    D_c : array_like, shape (m, m + p)
+        ``[D_u, D_y]``: the direct paths from u and from y.
+    G : array_like, shape (m, m)
+
+    Returns
+    -------
+    U_x, U_y, U_v : numpy.ndarray
+        ``u = U_x x_c + U_y y + U_v v``, ``[U_x, U_y, U_v] = (I - D_u)^-1 [C_c, D_y, G]``.
+
+    Raises
+    ------
+    DesignError
+        If ``I - D_u`` is singular (an algebraic loop with no solution).
+
+    Examples
+    --------
+    >>> U_x, U_y, U_v = output_law([[1.0]], [[0.5, 2.0]], [[3.0]])
+    >>> U_x.tolist(), U_y.tolist(), U_v.tolist()
+    ([[2.0]], [[4.0]], [[6.0]])
+    """
+    C_c, D_c, G = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (C_c, D_c, G))
+    m = G.shape[0]
+    loop = np.eye(m) - D_c[:, :m]
+    if np.linalg.matrix_rank(loop) < m:
+        raise DesignError("I - D_u is singular: the compensator's direct u path makes the law unsolvable")
+    M = np.linalg.inv(loop)
+    return M @ C_c, M @ D_c[:, m:], M @ G
 
 
 def _pad_degree(matrix, length):

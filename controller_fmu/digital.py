@@ -85,6 +85,7 @@ from .design import (
     default_input_gain,
     monic_denominator,
     observer_denominator,
+    output_law,
 )
 from .eliminant_matrix import require_relatively_right_prime
 from .errors import DesignError, InvalidPoleSetError, InvalidSamplingError
@@ -572,18 +573,19 @@ def _fold_held_output(A_xi, B_u, B_y, C_xi, D_u, D_y, G, T):
     ``xi_0 = 0``, ``u_0 = M (G v_0 + D_y y_0)``.
     """
     m, order = G.shape[0], A_xi.shape[0]
-    M = np.linalg.inv(np.eye(m) - D_u)
+    # u_(k+1) = U_x xi_(k+1) + U_y y_k + U_v v_k: the law of Fig. I.2 (controller_fmu.design.output_law)
+    U_x, U_y, U_v = output_law(C_xi, np.hstack([D_u, D_y]), G)
     step = np.eye(order) + T * A_xi  # xi_(k+1) = step xi_k + T B_u u_k + T B_y y_k
-    Phi = np.block([[step, T * B_u], [M @ C_xi @ step, T * (M @ C_xi @ B_u)]])
+    Phi = np.block([[step, T * B_u], [U_x @ step, T * (U_x @ B_u)]])
     Gamma = np.block(
-        [[T * B_y, np.zeros((order, m))], [M @ (T * (C_xi @ B_y) + D_y), M @ G]]
+        [[T * B_y, np.zeros((order, m))], [T * (U_x @ B_y) + U_y, U_v]]
     )
     A = np.block(
-        [[A_xi, B_u], [M @ C_xi @ (np.eye(order) / T + A_xi), M @ C_xi @ B_u - np.eye(m) / T]]
+        [[A_xi, B_u], [U_x @ (np.eye(order) / T + A_xi), U_x @ B_u - np.eye(m) / T]]
     )
-    B = np.block([[B_y, np.zeros((order, m))], [M @ (C_xi @ B_y + D_y / T), M @ G / T]])
+    B = np.block([[B_y, np.zeros((order, m))], [U_x @ B_y + U_y / T, U_v / T]])
     C = np.hstack([np.zeros((m, order)), np.eye(m)])
-    S0 = np.vstack([np.zeros((order, B.shape[1])), M @ np.hstack([D_y, G])])
+    S0 = np.vstack([np.zeros((order, B.shape[1])), np.hstack([U_y, U_v])])
     return A, B, C, Phi, Gamma, S0
 
 

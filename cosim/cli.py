@@ -36,6 +36,14 @@ from cosim.thesis.figures import four_panel_figure
 from cosim.thesis.native import export_c_controller
 from cosim.thesis.reproduce import reproduce
 from cosim.thesis.signals import RampCommand, StepCommand, StraightLineCommand, TabulatedCommand
+from cosim.thesis.studies import (
+    ENVELOPE_STEPS,
+    ENVELOPE_THETA2,
+    PAYLOAD_THETA2,
+    PAYLOADS,
+    envelope_study,
+    payload_study,
+)
 from cosim.thesis.sweep import parse_values, run_sweep, sweep_cases
 from plant_fmu.kinematics import THESIS_LINE
 
@@ -361,6 +369,28 @@ def _command_sweep(arguments):
     return 0
 
 
+def _command_envelope(arguments):
+    out = Path(arguments.out)
+    fmus = _fmus(arguments.fmu_dir or out / "fmus")
+    theta2 = parse_values(arguments.theta2, "--theta2") if arguments.theta2 else ENVELOPE_THETA2
+    steps = parse_values(arguments.step, "--step") if arguments.step else ENVELOPE_STEPS
+    envelope_study(out, Path(fmus["PlanarArm"]).parent, theta2=theta2, steps=steps, scheduler=arguments.scheduler,
+                   workers=arguments.workers, stop_time=arguments.stop_time)
+    print(f"wrote {out / 'envelope.md'} and {out / 'sweep.csv'}")
+    return 0
+
+
+def _command_payload(arguments):
+    out = Path(arguments.out)
+    fmus = _fmus(arguments.fmu_dir or out / "fmus")
+    payloads = parse_values(arguments.payload, "--payload") if arguments.payload else PAYLOADS
+    theta2 = parse_values(arguments.theta2, "--theta2") if arguments.theta2 else PAYLOAD_THETA2
+    payload_study(out, Path(fmus["PlanarArm"]).parent, payloads=payloads, theta2=theta2, step=arguments.step,
+                  scheduler=arguments.scheduler, workers=arguments.workers, stop_time=arguments.stop_time)
+    print(f"wrote {out / 'payload.md'} and {out / 'sweep.csv'}")
+    return 0
+
+
 def _command_reproduce(arguments):
     return reproduce(Path(arguments.out), workers=arguments.workers, quick=arguments.quick, fmu_dir=arguments.fmu_dir)
 
@@ -441,6 +471,22 @@ def build_parser():
     sweep.add_argument("--out", required=True, help="output directory (sweep.csv, cases/); a rerun resumes")
     sweep.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs (default OUT/fmus)")
     sweep.set_defaults(handler=_command_sweep)
+
+    for name, handler, text in (("envelope", _command_envelope, "the operating envelope: theta20 x step maps"),
+                                ("payload", _command_payload, "payload robustness: stability and overshoot")):
+        command = commands.add_parser(name, help=text + " (a sweep on Dask, with a report)")
+        command.add_argument("--theta2", help="theta20 [deg]: a,b,c or start:stop:step (write --theta2=...)")
+        if name == "envelope":
+            command.add_argument("--step", help="steps of both joints [deg] (default 5:60:5)")
+        else:
+            command.add_argument("--payload", help="payloads [kg] (default 0,0.25,0.5,1,1.5,2,3)")
+            command.add_argument("--step", type=_finite_float("--step"), default=10.0, help="step of both joints [deg]")
+        command.add_argument("--stop-time", type=_finite_float("--stop-time"), default=15.0, help="[s]")
+        command.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT")
+        command.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
+        command.add_argument("--out", required=True, help="output directory; a rerun resumes")
+        command.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs (default OUT/fmus)")
+        command.set_defaults(handler=handler)
 
     study = commands.add_parser("reproduce", help="all of Chapter V: tables, figures, report")
     study.add_argument("--out", required=True, help="output directory")

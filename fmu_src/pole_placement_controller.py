@@ -118,9 +118,8 @@ class PolePlacementController(fmi.CosimSlave):
         if Ac.shape != (4, 4) or Bc.shape != (4, 4) or Cc.shape != (2, 4) or Dc.shape != (2, 4):
             raise fmi.FmuError(f"the design's realisation has shapes {Ac.shape}, {Bc.shape}, {Cc.shape}, "
                                f"{Dc.shape}; expected order 4 with inputs [u1, u2, y1, y2]")
-        # u = G (v - eq) + Cc x + Du u + Dy (y - eq)  =>  u = M [Cc | Dy | G] [x; y - eq; v - eq]
-        M = np.linalg.inv(np.eye(2) - Dc[:, :2])
-        out = M @ np.hstack([Cc, Dc[:, 2:], design.G])
+        # u = U_x x + U_y (y - eq) + U_v (v - eq): Fig. I.2 solved for u
+        out = np.hstack(design.compensator.output_law())
         self._out_rows = tuple(tuple(float(v) for v in row) for row in out)
         self._Ac, self._Bc = Ac, Bc
         self._order = max(p["input_extrapolation_order"], p["u_path_extrapolation_order"])

@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from controller_fmu.design import output_law
 from controller_fmu.discretization import extrapolation_coefficients, polynomial_hold_discretization
 from cosim.errors import InputError
 
@@ -104,9 +105,9 @@ def jacobi_step_matrix(plant, compensator_state_space, h, setting):
     p = C.shape[0]
     nc = Ac.shape[0]
     Bu, By = Bc[:, :m], Bc[:, m:]
-    Du, Dy = Dc[:, :m], Dc[:, m:]
-    if np.any(np.abs(Du) > 0):
-        raise ValueError("the analysis assumes Q^-1 K strictly proper (no direct u path), as for the arm")
+    if np.any(np.abs(Dc[:, :m]) > 0):
+        raise InputError("the analysis assumes Q^-1 K strictly proper (no direct u path), as for the arm")
+    U_x, U_y, _ = output_law(Cc, Dc, np.eye(m))  # Fig. I.2 solved for u (the command deviation is zero)
     Phi, Gammas = polynomial_hold_discretization(A, B, h, setting.plant)
     Phi_c, Gammas_u = polynomial_hold_discretization(Ac, Bu, h, setting.u_path)
     _, Gammas_y = polynomial_hold_discretization(Ac, By, h, setting.y)
@@ -134,11 +135,11 @@ def jacobi_step_matrix(plant, compensator_state_space, h, setting):
     for j, Gamma in enumerate(Gammas_y):
         for k in range(3):
             M[iz, iy[k]] += W_y[j, k] * Gamma
-    # u_(k+1) = Cc z_(k+1) + Dy y^(h), y^(h) = sum_j c_j h^j
-    M[iu[0], :] = Cc @ M[iz, :]
+    # u_(k+1) = U_x z_(k+1) + U_y y^(h), y^(h) = sum_j c_j h^j
+    M[iu[0], :] = U_x @ M[iz, :]
     for j in range(W_y.shape[0]):
         for k in range(3):
-            M[iu[0], iy[k]] += W_y[j, k] * h**j * Dy
+            M[iu[0], iy[k]] += W_y[j, k] * h**j * U_y
     # y_(k+1) = C x_(k+1)
     M[iy[0], :] = C @ M[ix, :]
     # shift the histories

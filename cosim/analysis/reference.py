@@ -126,15 +126,13 @@ class ClosedLoop:
         self.plant = plant
         self.torque_model = torque_model
         self.G = np.asarray(design.G, dtype=float)
-        Ac, Bc, Cc, Dc = (np.asarray(x, dtype=float) for x in design.compensator.state_space())
+        Ac, Bc, Cc, _ = (np.asarray(x, dtype=float) for x in design.compensator.state_space())
         self.Ac, self.Cc = Ac, Cc
         self.Bu, self.By = Bc[:, :2], Bc[:, 2:]
-        Du, Dy = Dc[:, :2], Dc[:, 2:]
-        # u = M [G (v - theta_eq) + Cc xc + Dy (y - theta_eq)], M = (I - Du)^-1 (= I for the arm)
-        self.M = np.linalg.inv(np.eye(2) - Du)
-        self.MG, self.MC, self.MDy = self.M @ self.G, self.M @ Cc, self.M @ Dy
+        # u = MC xc + MDy (y - theta_eq) + MG (v - theta_eq): Fig. I.2 solved for u
+        self.MC, self.MDy, self.MG = design.compensator.output_law()
         self.nc = Ac.shape[0]
-        if self.nc != 4 or self.G.shape != (2, 2) or Bc.shape != (4, 4):
+        if self.nc != 4 or self.G.shape != (2, 2) or Bc.shape != (4, 4):  # the arm's structure
             raise ReferenceInputError(
                 f"design must give the arm's 2x2 G and a 4-state compensator with inputs [u1, u2, y1, y2]; "
                 f"got G {self.G.shape}, Ac {Ac.shape}, Bc {Bc.shape}"

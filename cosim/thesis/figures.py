@@ -4,7 +4,8 @@ import math
 
 import numpy as np
 
-__all__ = ["four_panel_figure", "trajectory_figure", "coupling_error_figure", "digital_error_figure"]
+__all__ = ["four_panel_figure", "trajectory_figure", "coupling_error_figure", "digital_error_figure", "map_figure",
+           "payload_figure"]
 
 
 def _pyplot():
@@ -143,6 +144,36 @@ def digital_error_figure(rows, path, title, step_deg=10.0):
     axis.set_ylabel("max deviation from the continuous design [deg]")
     axis.set_title(title)
     axis.grid(True, which="both", alpha=0.3)
+    axis.legend(fontsize=8)
+    figure.savefig(path, dpi=90)
+    plt.close(figure)
+    return path
+
+
+def map_figure(grid, theta2, steps, path, title):
+    """A map of one Table V.8 column over theta20 [deg] (x) and the step [deg] (y); NaN left blank."""
+    plt = _pyplot()
+    figure, axis = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
+    image = axis.pcolormesh(theta2, steps, np.ma.masked_invalid(grid), shading="nearest", cmap="viridis")
+    figure.colorbar(image, ax=axis, label=title)
+    axis.set_xlabel("theta20 [deg]")
+    axis.set_ylabel("step of both joints [deg]")
+    axis.set_title(title)
+    figure.savefig(path, dpi=90)
+    plt.close(figure)
+    return path
+
+
+def payload_figure(rows, path, field, label):
+    """One Table V.8 column against the payload [kg], a line per theta20."""
+    plt = _pyplot()
+    figure, axis = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    for angle in sorted({row["theta2"] for row in rows}):
+        points = sorted((row["payload"], float(row[field])) for row in rows if row["theta2"] == angle)
+        axis.plot([p for p, _ in points], [v for _, v in points], "o-", label=f"theta20 = {angle:g} deg")
+    axis.set_xlabel("payload at the tip [kg]")
+    axis.set_ylabel(label)
+    axis.grid(True, alpha=0.3)
     axis.legend(fontsize=8)
     figure.savefig(path, dpi=90)
     plt.close(figure)
