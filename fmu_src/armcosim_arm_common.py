@@ -7,8 +7,10 @@ Interface (a contract with the master and the controller FMU): inputs ``u1``, ``
 ``omega1``, ``omega2`` [rad/s], ``tau1``, ``tau2`` [N.m], ``dtheta_e1``, ``dtheta_e2`` (the steppers'
 electrical torque angles [rad]), ``x_tip``, ``y_tip`` [m] and ``slip``;
 parameters ``theta1_0``, ``theta2_0`` (the arm starts at rest there with the drives aligned, zero
-torque), the constants of Table II.1 and ``input_extrapolation_order``. No output depends directly
-on ``u`` (the drives integrate it, Fig. II.1).
+torque), the constants of Table II.1, ``input_extrapolation_order``, a subclass's own parameters and
+last ``payload`` [kg] (a point mass at the tip of link 2, not in the thesis; the controller FMUs do
+not have it: the controller is designed for the arm without it). No output depends directly on ``u``
+(the drives integrate it, Fig. II.1).
 """
 
 from __future__ import annotations
@@ -18,15 +20,22 @@ from plant_fmu.dynamics import make_torque_function, slipping, torque_angle
 from plant_fmu.kinematics import forward_kinematics
 from plant_fmu.parameters import PARAMETER_INFO, ArmParameters
 
-#: ArmParameters fields, in the order of the FMU parameters.
-ARM_FIELDS = ("m1", "m2", "I1", "I2", "lc1", "lc2", "l1", "l2", "kf", "kv", "ktau", "tau_max")
+#: ArmParameters fields that are FMU parameters: Table II.1's, then those added since (appended).
+ARM_FIELDS = ("m1", "m2", "I1", "I2", "lc1", "lc2", "l1", "l2", "kf", "kv", "ktau", "tau_max", "payload")
+
+#: The fields added after the first interface. Their parameters come after every other variable, so
+#: the value references of the older variables (input_extrapolation_order and a subclass's extra
+#: parameters included) stay what they were.
+APPENDED_ARM_FIELDS = ("payload",)
+
+_TABLE_FIELDS = tuple(name for name in ARM_FIELDS if name not in APPENDED_ARM_FIELDS)
 
 
 _DEFAULTS = ArmParameters()
 
 
 def arm_parameter_vars(fields=ARM_FIELDS):
-    """Parameters for the given ArmParameters fields, defaults from Table II.1."""
+    """Parameters for the given ArmParameters fields, defaults from Table II.1 (payload: 0)."""
     return [
         fmi.real_parameter(name, getattr(_DEFAULTS, name), PARAMETER_INFO[name][0], PARAMETER_INFO[name][1])
         for name in fields
@@ -43,7 +52,11 @@ _TIP = ("theta1_0", "theta2_0", "l1", "l2")
 
 
 def plant_variables(extra_parameters=()):
-    """The plant FMUs' variables: inputs, outputs, then parameters (value references in this order)."""
+    """The plant FMUs' variables: inputs, outputs, then parameters (value references in this order).
+
+    The parameters: theta1_0, theta2_0, Table II.1's constants, input_extrapolation_order,
+    ``extra_parameters``, then :data:`APPENDED_ARM_FIELDS` (payload).
+    """
     return [
         fmi.real_input("u1", "V", "drive 1 input voltage; the drive angle follows x5' = kv u1 (Fig. II.1)"),
         fmi.real_input("u2", "V", "drive 2 input voltage; the drive angle follows x6' = kv u2 (Fig. II.1)"),
@@ -70,7 +83,7 @@ def plant_variables(extra_parameters=()):
                            "initial angle of link 1; the arm starts at rest with drive 1 aligned (zero torque)"),
         fmi.real_parameter("theta2_0", 0.0, "rad",
                            "initial angle of link 2 relative to link 1; at rest, drive 2 aligned (zero torque)"),
-        *arm_parameter_vars(),
+        *arm_parameter_vars(_TABLE_FIELDS),
         fmi.integer_parameter(
             "input_extrapolation_order", 0,
             "how u1, u2 are applied over a communication step: 0 held (FMI's default), 1 linear, "
@@ -79,6 +92,7 @@ def plant_variables(extra_parameters=()):
             min=0, max=2,
         ),
         *extra_parameters,
+        *arm_parameter_vars(APPENDED_ARM_FIELDS),
     ]
 
 

@@ -8,6 +8,8 @@ State (Eq. II.3.2), SI units::
 (Fig. II.3), ``omega_i = theta_i'``, and ``x5``, ``x6`` the drive (stepper) angles seen at the joints,
 ``x5' = kv u1``, ``x6' = kv u2`` (Fig. II.1). The stepper couples drive and joint through the
 torque-angle characteristic of Fig. II.2; the thesis linearises it, ``tau_i = ktau (x_{i+4} - theta_i)``.
+A point mass ``params.payload`` at the tip of link 2 (not in the thesis) enters only through k1, k2,
+k3 (:attr:`plant_fmu.parameters.ArmParameters.k1`): the equations below keep the thesis' form.
 
 Two implementations of the same equations live here:
 
@@ -79,6 +81,8 @@ def _as_array(value, name, length, problems):
 
 def mass_matrix(theta2, params=TABLE_II_1):
     """Inertia matrix of the arm, Eq. II.2.3 / II.2.4.
+
+    With a payload the k1, k2, k3 of ``params`` include it (Eq. II.2.2 extended), and so does M.
 
     Parameters
     ----------

@@ -2,6 +2,10 @@
 
 All values are SI. The thesis prints the friction coefficient's unit as N.m.s^2/rad^2 (Table II.1);
 it enters Eq. A.2.12 as ``k_f * theta'``, so its unit is N.m.s/rad.
+
+One constant is not in the thesis: ``payload``, a point mass at the tip of link 2 (the robustness
+study Ch. VI recommends). It enters the model only through k1, k2, k3 (Eq. II.2.2 extended, see
+:attr:`ArmParameters.k1`); its default 0 is the thesis' arm, with every number unchanged.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ _UNITS = {
     "kv": ("rad/(V.s)", False),
     "ktau": ("N.m/rad", False),
     "tau_max": ("N.m", False),
+    "payload": ("kg", True),
 }
 
 #: Unit (as FMI model descriptions write it) and description of every field, for the FMUs.
@@ -43,6 +48,8 @@ PARAMETER_INFO = {
     "kv": ("rad/(V.s)", "drive constant: drive angle rate per input volt, x5' = kv u1 (Fig. II.1)"),
     "ktau": ("N.m/rad", "stepper stiffness at the joint: tau1 = ktau (x5 - theta1) (Fig. II.1)"),
     "tau_max": ("N.m", "joint torque at the end of the stepper's linear range, 45 electrical deg (Fig. II.2)"),
+    "payload": ("kg", "point mass at the tip of link 2 (end effector), not in the thesis: Ch. VI's recommended "
+                "robustness study"),
 }
 
 
@@ -70,12 +77,16 @@ class ArmParameters:
     tau_max : float
         Joint torque at the end of the stepper's linear range, 45 electrical degrees [N.m]
         (Section V: 0.63 N.m at the motor times the gear ratio 6.9 gives 4.3 N.m).
+    payload : float
+        Point mass at the tip of link 2, at distance ``l2`` from joint 2 [kg]; not in the thesis
+        (Ch. VI recommends a study of the controller's robustness to it). Zero (the default: the
+        thesis' arm) is allowed; negative is not. It changes k1, k2, k3 only.
 
     Raises
     ------
     InvalidParameterError
-        If any constant is not a finite real number, or is non-positive (``kf``: negative). Every
-        offending constant is listed, by name, with the value that came.
+        If any constant is not a finite real number, or is non-positive (``kf``, ``payload``:
+        negative). Every offending constant is listed, by name, with the value that came.
 
     Examples
     --------
@@ -86,6 +97,8 @@ class ArmParameters:
     Traceback (most recent call last):
     ...
     plant_fmu.errors.InvalidParameterError: m1 must be a finite number > 0 [kg], got -1.0
+    >>> round(ArmParameters(payload=1.0).k3 - p.k3, 12)  # + payload l2^2
+    0.1764
     """
 
     m1: float = 3.343
@@ -100,6 +113,7 @@ class ArmParameters:
     kv: float = 34.2
     ktau: float = 949.2
     tau_max: float = 4.3
+    payload: float = 0.0
 
     def __post_init__(self):
         # Coerce ints and numpy scalars to float; leave anything else for validate() to report.
@@ -119,8 +133,8 @@ class ArmParameters:
         Raises
         ------
         InvalidParameterError
-            Naming each constant that is not a finite real number or not positive (``kf``: not
-            non-negative), with its unit and the value that came.
+            Naming each constant that is not a finite real number or not positive (``kf``,
+            ``payload``: not non-negative), with its unit and the value that came.
 
         Examples
         --------
@@ -174,35 +188,44 @@ class ArmParameters:
         Returns
         -------
         tuple of float
-            ``(m1, m2, I1, I2, lc1, lc2, l1, l2, kf, kv, ktau, tau_max)``.
+            ``(m1, m2, I1, I2, lc1, lc2, l1, l2, kf, kv, ktau, tau_max, payload)``.
 
         Examples
         --------
-        >>> ArmParameters().as_tuple()[-1]
-        4.3
+        >>> ArmParameters().as_tuple()[-2:]
+        (4.3, 0.0)
         """
         return dataclasses.astuple(self)
 
-    # Eq. II.2.2 (= A.2.9)
+    # Eq. II.2.2 (= A.2.9), link 2 carrying the point mass ``payload`` at its tip. The tip is at
+    # l1 (cos q1, sin q1) + l2 (cos(q1 + q2), sin(q1 + q2)) (Eq. A.2.2 with lc2 -> l2); its kinetic
+    # energy is (payload / 2) [l1^2 q1'^2 + l2^2 (q1' + q2')^2 + 2 l1 l2 cos q2 q1' (q1' + q2')],
+    # link 2's (Eq. A.2.3) with m2 -> payload, lc2 -> l2, I2 -> 0. It adds payload (l1^2 + l2^2 +
+    # 2 l1 l2 cos q2), payload (l2^2 + l1 l2 cos q2), payload l2^2 to a1, a2, k3 of Eq. II.2.4, hence
+    # the terms below. The payload terms are added last, so that payload = 0 leaves every constant
+    # bit for bit as the thesis' (x + 0.0 == x).
     @property
     def k1(self):
-        """k1 = m2 l1 lc2 [kg.m^2] (Eq. II.2.2)."""
-        return self.m2 * self.l1 * self.lc2
+        """k1 = l1 (m2 lc2 + payload l2) [kg.m^2] (Eq. II.2.2; the payload term is ours)."""
+        return self.m2 * self.l1 * self.lc2 + self.payload * self.l1 * self.l2
 
     @property
     def k2(self):
-        """k2 = I1 + I2 + m1 lc1^2 + m2 (l1^2 + lc2^2) [kg.m^2] (Eq. II.2.2)."""
+        """k2 = I1 + I2 + m1 lc1^2 + m2 (l1^2 + lc2^2) + payload (l1^2 + l2^2) [kg.m^2] (Eq. II.2.2).
+
+        The payload term is ours (see the comment above k1).
+        """
         return (
             self.I1
             + self.I2
             + self.m1 * self.lc1**2
             + self.m2 * (self.l1**2 + self.lc2**2)
-        )
+        ) + self.payload * (self.l1**2 + self.l2**2)
 
     @property
     def k3(self):
-        """k3 = I2 + m2 lc2^2 [kg.m^2] (Eq. II.2.2)."""
-        return self.I2 + self.m2 * self.lc2**2
+        """k3 = I2 + m2 lc2^2 + payload l2^2 [kg.m^2] (Eq. II.2.2; the payload term is ours)."""
+        return self.I2 + self.m2 * self.lc2**2 + self.payload * self.l2**2
 
 
 #: The laboratory arm of Table II.1 (kv = 34.2 rad/(V.s): Tables V.1, V.6, V.7 were made with it;

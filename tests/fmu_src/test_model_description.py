@@ -13,6 +13,8 @@ PLANT_OUTPUTS = ["theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "dtheta
                  "slip"]
 PLANT_PARAMETERS = ["theta1_0", "theta2_0", "m1", "m2", "I1", "I2", "lc1", "lc2", "l1", "l2", "kf", "kv",
                     "ktau", "tau_max", "input_extrapolation_order"]
+# appended after every other variable, so that the older value references stay
+PLANT_APPENDED_PARAMETERS = ["payload"]
 POLES = [f"p{i}_{part}" for i in range(1, 7) for part in ("re", "im")]
 
 
@@ -55,9 +57,13 @@ def test_plant_interface_and_no_feedthrough(extracted, name):
     parameters = [v.name for v in md.modelVariables if v.causality == "parameter"]
     assert parameters[: len(PLANT_PARAMETERS)] == PLANT_PARAMETERS
     if name == "PlanarArm":
-        assert parameters[len(PLANT_PARAMETERS):] == ["max_substep", "torque_model"]
+        assert parameters[len(PLANT_PARAMETERS):] == ["max_substep", "torque_model", *PLANT_APPENDED_PARAMETERS]
     else:
-        assert parameters == PLANT_PARAMETERS
+        assert parameters == PLANT_PARAMETERS + PLANT_APPENDED_PARAMETERS
+    assert md.modelVariables[-1].name == "payload"
+    payload = by_name["payload"]
+    assert (payload.unit, payload.type, float(payload.start)) == ("kg", "Real", 0.0)
+    assert "point mass at the tip of link 2" in payload.description
     for unknown in md.outputs:
         assert unknown.dependencies == [], unknown.variable.name  # no direct feedthrough from u
     assert by_name["u1"].unit == "V" and by_name["theta1"].unit == "rad" and by_name["tau1"].unit == "N.m"
@@ -69,6 +75,13 @@ def test_plant_interface_and_no_feedthrough(extracted, name):
     assert set(initial) == set(PLANT_OUTPUTS)
     assert initial["theta1"] == ["theta1_0"] and initial["omega1"] == []
     assert initial["x_tip"] == sorted(["theta1_0", "theta2_0", "l1", "l2"])
+
+
+@pytest.mark.parametrize("name", ["PolePlacementController", "DigitalPolePlacementController"])
+def test_controllers_do_not_have_the_payload(extracted, name):
+    # the controller is designed for the arm of the thesis, without a payload: only the plants have it
+    names = {v.name for v in extracted[name].model_description.modelVariables}
+    assert "payload" not in names and "m2" in names
 
 
 def test_controller_interface_and_feedthrough(extracted):

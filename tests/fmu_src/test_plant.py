@@ -13,6 +13,7 @@ from plant_fmu.linearization import linearize
 from plant_fmu.parameters import ArmParameters
 
 THETA0 = (0.3, -0.6)
+PAYLOAD = 1.5  # kg at the tip of link 2 (the plant FMUs' parameter payload)
 
 
 def u_signal(t, scale=1.0):
@@ -114,16 +115,8 @@ def _augmented_step(A, B, h, order):
     return E[:n, :n], [E[:n, n + k * m : n + (k + 1) * m] for k in range(order + 1)]
 
 
-@pytest.mark.parametrize("order, theta0", [(0, (0.0, 0.0)), (0, (0.2, 0.7)), (1, (-0.4, 1.3))])
-def test_planar_arm_linear_agrees_with_expm(new_instance, order, theta0):
-    params = ArmParameters()
-    h = 1e-3
-    times = [k * h for k in range(500)]
-    samples = [u_signal(t) for t in times]
-    arm = new_instance("PlanarArmLinear").initialize(
-        theta1_0=theta0[0], theta2_0=theta0[1], input_extrapolation_order=order
-    )
-    out = fmu_run(arm, times, samples, h)
+def linear_reference(theta0, times, samples, h, order, params):
+    """The linearised arm (Eq. II.3.6) stepped exactly by expm, absolute states at every point."""
     A, B, C, D = linearize(theta0[0], theta0[1], params)
     Phi, Gammas = _augmented_step(np.asarray(A), np.asarray(B), h, order)
     x = np.zeros(6)
@@ -136,12 +129,69 @@ def test_planar_arm_linear_agrees_with_expm(new_instance, order, theta0):
             x_next += Gammas[1] @ ((u - np.array(samples[k - 1])) / h)
         x = x_next
         ref.append(eq + x)
-    ref = np.array(ref)
+    return np.array(ref)
+
+
+@pytest.mark.parametrize("order, theta0", [(0, (0.0, 0.0)), (0, (0.2, 0.7)), (1, (-0.4, 1.3))])
+def test_planar_arm_linear_agrees_with_expm(new_instance, order, theta0):
+    params = ArmParameters()
+    h = 1e-3
+    times = [k * h for k in range(500)]
+    samples = [u_signal(t) for t in times]
+    arm = new_instance("PlanarArmLinear").initialize(
+        theta1_0=theta0[0], theta2_0=theta0[1], input_extrapolation_order=order
+    )
+    out = fmu_run(arm, times, samples, h)
+    ref = linear_reference(theta0, times, samples, h, order, params)
+    eq = ref[0]
     assert np.max(np.abs(out[:, :2] - ref[:, :2])) < 1e-8
     assert np.max(np.abs(out[:, 2:4] - ref[:, 2:4])) < 1e-7
     tau = params.ktau * np.stack([ref[:, 4] - ref[:, 0], ref[:, 5] - ref[:, 1]], axis=1)
     assert np.max(np.abs(out[:, 4:6] - tau)) < 1e-8 * params.ktau
     assert np.max(np.abs(ref[:, :2] - eq[:2])) > 1e-3  # the test input does move the arm
+
+
+@pytest.mark.parametrize("order, h", [(0, 5e-3), (2, 2.5e-3)], ids=["held-5ms", "quadratic-2.5ms"])
+def test_planar_arm_with_payload_agrees_with_solve_ivp(new_instance, order, h):
+    params = ArmParameters(payload=PAYLOAD)
+    n = int(round(0.5 / h))
+    times = [k * h for k in range(n)]
+    samples = [u_signal(t) for t in times]
+    arm = new_instance("PlanarArm").initialize(
+        theta1_0=THETA0[0], theta2_0=THETA0[1], input_extrapolation_order=order, payload=PAYLOAD
+    )
+    assert arm.get("payload") == PAYLOAD
+    out = fmu_run(arm, times, samples, h)
+    x0 = [THETA0[0], THETA0[1], 0, 0, THETA0[0], THETA0[1]]
+    ref = reference_run(x0, times, samples, h, order, params)
+    assert np.max(np.abs(out[:, :2] - ref[:, :2])) < 1e-6  # rad, over 0.5 s
+    assert np.max(np.abs(out[:, 2:4] - ref[:, 2:4])) < 1e-4  # rad/s
+    tau = params.ktau * np.stack([ref[:, 4] - ref[:, 0], ref[:, 5] - ref[:, 1]], axis=1)
+    assert np.max(np.abs(out[:, 4:6] - tau)) < 1e-6 * params.ktau
+    # the payload is felt: the arm without it moves otherwise, by far more than the tolerances
+    without = reference_run(x0, times, samples, h, order, ArmParameters())
+    assert np.max(np.abs(without[:, :2] - ref[:, :2])) > 1e-2  # 0.034 rad
+    lag_change = (without[:, 4:6] - without[:, :2]) - (ref[:, 4:6] - ref[:, :2])
+    assert np.max(np.abs(lag_change)) * params.ktau > 10.0  # N.m of stepper torque: 32
+
+
+@pytest.mark.parametrize("order, theta0", [(0, (0.2, 0.7)), (1, (-0.4, 1.3))])
+def test_planar_arm_linear_with_payload_agrees_with_expm(new_instance, order, theta0):
+    params = ArmParameters(payload=PAYLOAD)
+    h = 1e-3
+    times = [k * h for k in range(500)]
+    samples = [u_signal(t) for t in times]
+    arm = new_instance("PlanarArmLinear").initialize(
+        theta1_0=theta0[0], theta2_0=theta0[1], input_extrapolation_order=order, payload=PAYLOAD
+    )
+    out = fmu_run(arm, times, samples, h)
+    ref = linear_reference(theta0, times, samples, h, order, params)
+    assert np.max(np.abs(out[:, :2] - ref[:, :2])) < 1e-8
+    assert np.max(np.abs(out[:, 2:4] - ref[:, 2:4])) < 1e-7
+    tau = params.ktau * np.stack([ref[:, 4] - ref[:, 0], ref[:, 5] - ref[:, 1]], axis=1)
+    assert np.max(np.abs(out[:, 4:6] - tau)) < 1e-8 * params.ktau
+    without = linear_reference(theta0, times, samples, h, order, ArmParameters())
+    assert np.max(np.abs(without[:, :2] - ref[:, :2])) > 1e-2  # the payload is felt: 0.04 rad
 
 
 def test_variable_step_sizes(new_instance):

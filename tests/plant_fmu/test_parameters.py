@@ -18,7 +18,7 @@ def test_defaults_are_table_ii_1():
     assert (p.lc1, p.lc2, p.l1, p.l2) == (0.084, 0.16, 0.42, 0.42)
     assert (p.kf, p.kv, p.ktau, p.tau_max) == (0.2, 34.2, 949.2, 4.3)
     assert TABLE_II_1 == p
-    assert p.as_tuple() == (3.343, 4.813, 0.073, 0.156, 0.084, 0.16, 0.42, 0.42, 0.2, 34.2, 949.2, 4.3)
+    assert p.as_tuple() == (3.343, 4.813, 0.073, 0.156, 0.084, 0.16, 0.42, 0.42, 0.2, 34.2, 949.2, 4.3, 0.0)
 
 
 def test_k_constants_by_hand():
