@@ -28,6 +28,7 @@ __all__ = [
     "envelope_study",
     "payload_study",
     "unstable_payload",
+    "loop_margin",
 ]
 
 ENVELOPE_THETA2 = tuple(float(a) for a in range(-180, 181, 30))
@@ -93,6 +94,14 @@ def envelope_study(out_dir, fmu_dir, theta2=ENVELOPE_THETA2, steps=ENVELOPE_STEP
     return rows
 
 
+def loop_margin(theta2_eq, payload, params=TABLE_II_1):
+    """The largest real part [1/s] of the poles of the linearised loop: the arm with ``payload`` at
+    (0, theta2_eq) under the compensator designed for the arm without it; the loop is stable iff < 0."""
+    design = manipulator_design(theta2_eq, params=params)
+    loop = linear_closed_loop((0.0, theta2_eq), design, params.replace(payload=payload))
+    return float(np.max(loop.poles().real))
+
+
 def unstable_payload(theta2_eq, limit=100.0, tolerance=1e-3, params=TABLE_II_1):
     """The smallest payload [kg] at which the linearised loop at theta2_eq goes unstable (bisection), or
     None if it stays stable up to ``limit``.
@@ -100,11 +109,8 @@ def unstable_payload(theta2_eq, limit=100.0, tolerance=1e-3, params=TABLE_II_1):
     The plant is the arm with the payload linearised at (0, theta2_eq); the compensator is designed
     for the arm without it (:func:`controller_fmu.manipulator_design`).
     """
-    design = manipulator_design(theta2_eq, params=params)
-
     def stable(mass):
-        loop = linear_closed_loop((0.0, theta2_eq), design, params.replace(payload=mass))
-        return bool(np.max(loop.poles().real) < 0.0)
+        return loop_margin(theta2_eq, mass, params) < 0.0
 
     if stable(limit):
         return None
@@ -147,12 +153,15 @@ def payload_study(out_dir, fmu_dir, payloads=PAYLOADS, theta2=PAYLOAD_THETA2, st
     ]
     for angle, mass in thresholds.items():
         lines.append(f"| {angle:g} | {'stable up to 100' if mass is None else f'{mass:.3g}'} |")
-    lines += ["", "The co-simulated nonlinear loop:", "",
-              "| theta20 [deg] | payload [kg] | nl PO [deg] | nl ST [s] | max err [deg] | slip | stable |",
-              "| --- | --- | --- | --- | --- | --- | --- |"]
+    lines += ["", "The co-simulated loops (linear and nonlinear arm with the payload); `margin` is the largest real part",
+              "of the linearised loop's poles [1/s] (stable when negative):", "",
+              "| theta20 [deg] | payload [kg] | margin [1/s] | nl PO [deg] | nl ST [s] | max err [deg] | slip | stable |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for row in sorted(rows, key=lambda r: (r["theta2"], r["payload"])):
-        lines.append(f"| {row['theta2']:g} | {row['payload']:g} | {row['nl_po']} | {row['nl_st']} | {row['max_err']} | "
-                     f"{row['slip']} | {row['stable']}{' (' + row['reason'] + ')' if row['reason'] else ''} |")
+        margin = loop_margin(math.radians(row["theta2"]), row["payload"])
+        lines.append(f"| {row['theta2']:g} | {row['payload']:g} | {margin:+.3f} | {row['nl_po']} | {row['nl_st']} | "
+                     f"{row['max_err']} | {row['slip']} | {row['stable']}"
+                     f"{' (' + row['reason'] + ')' if row['reason'] else ''} |")
     lines += ["", "![overshoot](figures/payload_overshoot.png)", "", "![settling](figures/payload_settling.png)", ""]
     (out_dir / "payload.md").write_text("\n".join(lines) + "\n")
     return rows

@@ -194,14 +194,16 @@ def sweep_row(case, fmu_dir, stop_time=STOP_TIME):
         nonlinear response ended within SETTLE_LIMIT_DEG of its command, else "N" with a ``reason``.
     """
     row = {"key": case.key(), **_plain(dataclasses.asdict(case))}
-    linear_case, nonlinear_case = case.thesis_cases(stop_time)
-    try:
-        linear = simulate_case(linear_case, fmu_dir)
-        nonlinear = simulate_case(nonlinear_case, fmu_dir)
-    except (CoSimulationError, InputError) as error:  # diverged, or an FMU refused its inputs
-        row.update({name: math.nan for name in RESULT_COLUMNS})
-        row.update({"slip": "-", "stable": "N", "reason": str(error).splitlines()[0]})
-        return row
+    runs = {}
+    for thesis_case in case.thesis_cases(stop_time):
+        try:
+            runs[thesis_case.plant] = simulate_case(thesis_case, fmu_dir)
+        except (CoSimulationError, InputError) as error:  # diverged, or an FMU refused its inputs
+            row.update({name: math.nan for name in RESULT_COLUMNS})
+            row.update({"slip": "-", "stable": "N",
+                        "reason": f"{thesis_case.plant} arm: {str(error).splitlines()[0]}"})
+            return row
+    linear, nonlinear = runs["linear"], runs["nonlinear"]
     start = (math.radians(case.theta1), math.radians(case.theta2))
     target = (start[0] + math.radians(case.step1), start[1] + math.radians(case.step2))
     row.update(table_v8_record(linear, nonlinear, start, target))
