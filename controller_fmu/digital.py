@@ -20,26 +20,34 @@ The delta design (``method="delta"``)
 3. Chapter IV's decoupled choice ``P_F = Gamma_c[P] R(0)^-1 W R(0)``, ``G = Gamma_c[P] R(0)^-1 W(0)``
    with ``W = diag(w1, w2)``, ``w_i(delta) = prod (delta - (e^(pT) - 1)/T)`` (Eqs. IV.1.2, IV.1.10,
    :func:`controller_fmu.design.decoupled_denominator`).
-4. Q(delta) of row degree nu (not nu - 1), so that ``Q^-1 [K H]`` is strictly proper: u_k depends
-   on y only through y_(k-1), y_(k-2), ... The roots of |Q| are the thesis' observer poles mapped
-   to delta plus m "delay observer poles" (default z = 0, deadbeat). By default
-   (``q_structure="factored"``)
+4. Q(delta) with row degree above nu - 1, so that ``Q^-1 [K H]`` is strictly proper: u_k depends
+   on y only through y_(k-1), y_(k-2), ... For a general plant (:func:`digital_place`)
 
-       Q(delta) = (delta I - Lambda) Q_o(delta),
+       Q(delta) = (delta I - Lambda) Q_o(delta)                 (row degree nu)
 
-   Q_o of row degree nu - 1 with the observer poles, Lambda real with the delay poles as
-   eigenvalues (:func:`delay_factor`). For deadbeat delay poles ``delta I - Lambda =
-   (delta + 1/T) I = (z/T) I``: the extra factor is exactly one sample of delay in front of an
-   observer of the thesis' order. Q_o is diagonal when the observer poles split into m real
-   polynomials of degree nu - 1 (for the arm: (delta - o1)(delta - o2), (delta - o3)(delta - o4))
-   and Eq. III.4.13's otherwise (:func:`controller_fmu.design.monic_denominator`, the rule that
-   :func:`controller_fmu.place` applies to P_F): Eq. III.4.13's coupling through the last column
-   is ill-conditioned for high nu (with it, random plants with nu = 6 got loop poles 13 % off).
-   Eq. III.4.13's structure of degree nu with all m nu roots (``q_structure="thesis"``) gives the
-   same loop in exact arithmetic, but puts all of |Q|'s coefficients (up to (1/T)^2 for the
-   deadbeat roots) into one column: for the arm [H, K] grows to 6e10 at T = 1 ms (1.4e7
-   factored) and the loop's poles come out wrong by O(1) in floating point (the sampled loop
-   diverges for T <= 0.5 ms at every equilibrium tried). It is kept to show that.
+   with Q_o of row degree nu - 1 holding the observer poles (:func:`controller_fmu.design.monic_denominator`:
+   diagonal when they split into real rows; Eq. III.4.13's coupling is ill-conditioned for high nu)
+   and Lambda real with m "delay observer poles" (default z = 0: for deadbeat roots the factor is
+   ``(delta + 1/T) I = (z/T) I``, exactly one sample of delay in front of the observer;
+   :func:`delay_factor`). That compensator is exact on the linear plant, but it must act on a
+   *predicted* y_(k+1), which it forms with the slow observer's velocity estimate: for the arm it
+   rejects the Coriolis accelerations of the nonlinear arm ~6 times less well than the continuous
+   design (0.44 deg off the continuous design's nonlinear 10 deg step at T = 1 ms, first order in
+   T, and the 30 deg step diverges). So the arm's design (:func:`digital_design`) takes Q of row
+   degree nu + 1, with Q_o the thesis' own Eq. III.4.13 (as :func:`controller_fmu.manipulator_design`):
+
+       Q(delta) = Z2 Z1 Q_o,   Z_i = delta I - Lambda_i        (2 m extra roots, default z = 0)
+       H = Z2 H_3 + M P~,      K = Z2 K_3 - M R~
+
+   (H_3, K_3) solve Theorem III.2.1 for Q_3 = Z1 Q_o; ``P~^-1 R~ = R P^-1`` is the sampled plant's
+   left coprime factorisation (:func:`left_coprime_factors`); ``[M P~, -M R~]`` solves the
+   homogeneous equation ``H R + K P = 0`` for any constant m x m M, so M moves neither the loop's
+   poles nor its reference response: it multiplies ``P~ y - R~ u``, which is zero on the linear
+   plant. M is chosen by linear least squares so that the sampled loop's response to joint
+   acceleration disturbances matches the continuous thesis design's over 0.1-10 rad/s
+   (:func:`disturbance_response`): the digital loop then rejects model errors as the thesis' does
+   (the nonlinear 10 deg step within 2e-3 deg of the continuous design at 1 ms, the 30 and 50 deg
+   steps as robust as the continuous loop).
 5. The difference equation that an FMU runs (:class:`DigitalDesign`): the compensator's state xi
    and the held output u in one state ``s = [xi; u]``, input
    ``e = [y - theta_eq; v - theta_eq]``,
@@ -52,6 +60,10 @@ The delta design (``method="delta"``)
    from ``s_0 = S0 e_0`` (:attr:`DigitalDesign.initial_state_map`): xi_0 = 0 and the first output
    ``u_0 = G e_0[v]`` from the inputs it is given at the start (in an FMU's initialisation mode),
    as the continuous design answers a step at t = 0 at once.
+
+The compensator's states are scaled by powers of 2 (:func:`scipy.linalg.matrix_balance`): exact in
+floating point, it keeps the stored coefficients moderate (with the normalisation Gamma_r[Q] = I,
+[H, K] reach 1e8 at T = 1 ms; the difference equation's stay below 1e4).
 
 Emulation (``method="zoh"``, ``"tustin"``)
 -----------------------------------------
@@ -87,7 +99,7 @@ from .design import (
     observer_denominator,
     output_law,
 )
-from .eliminant_matrix import require_relatively_right_prime
+from .eliminant_matrix import eliminant_block, require_relatively_right_prime
 from .errors import DesignError, InvalidPoleSetError, InvalidSamplingError
 from .manipulator import (
     THESIS_OBSERVER_POLES,
@@ -101,7 +113,8 @@ from .structure_theorem import structure_theorem
 
 __all__ = [
     "METHODS",
-    "Q_STRUCTURES",
+    "left_coprime_factors",
+    "disturbance_response",
     "DigitalDesign",
     "delta_sampling",
     "delta_from_s",
@@ -113,8 +126,9 @@ __all__ = [
 
 #: The discretisations :func:`digital_design` knows: the delta redesign and two emulations.
 METHODS = ("delta", "zoh", "tustin")
-#: The structures of Q(delta) of the delta design (see the module docstring, step 4).
-Q_STRUCTURES = ("factored", "thesis")
+#: The band [rad/s] over which the arm's digital loop is made to reject disturbances as the continuous
+#: design does (module docstring, step 4).
+DISTURBANCE_BAND = np.logspace(-1.0, 1.0, 31)
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,10 +164,11 @@ class DigitalDesign:
     discrete_poles : numpy.ndarray of complex
         The z-plane poles of the loop with the ZOH-sampled linear plant that the design intends:
 
-        - "delta" (n + m (nu + 1) values, 14 for the arm): ``e^(pT)`` of the n closed-loop poles,
-          ``e^(qT)`` of the m (nu - 1) observer poles, the m delay observer poles, and m zeros
-          (the held u: ``u_(k+1) - C_w xi_(k+1) = G e_k[v]`` forgets its past in one sample). The
-          loop has exactly these poles.
+        - "delta": ``e^(pT)`` of the n closed-loop poles, ``e^(qT)`` of the m (nu - 1) observer
+          poles, the delay observer poles (m for :func:`digital_place`, 2 m for the arm's
+          :func:`digital_design`), and m zeros (the held u: ``u_(k+1) - C_w xi_(k+1) = G e_k[v]``
+          forgets its past in one sample); n + m (nu + 1) values, 16 (n + m (nu + 2)) for the
+          arm. The loop has exactly these poles.
         - "zoh", "tustin" (n + m (nu - 1) + m values, 12 for the arm): ``e^(sT)`` of the continuous
           design's closed-loop and observer poles, and m zeros. Emulation only approximates them
           (for small T).
@@ -279,7 +294,7 @@ def delta_from_z(poles, sample_period):
 
 
 def digital_place(
-    A, B, C, D, sample_period, poles, observer_poles, delay_observer_poles=None, G=None, q_structure="factored"
+    A, B, C, D, sample_period, poles, observer_poles, delay_observer_poles=None, G=None
 ):
     """The delta-operator redesign of :func:`controller_fmu.place` for a ZOH-sampled plant.
 
@@ -306,14 +321,12 @@ def digital_place(
     G : array_like, optional
         m x m command gain; default unit DC gain (at z = 1) when p = m and R_d(0) is
         nonsingular, else Gamma_c[P_d] (as :func:`controller_fmu.place`).
-    q_structure : {"factored", "thesis"}
-        ``Q = (delta I - Lambda) Q_o`` (default) or Eq. III.4.13's structure of row degree nu
-        (ill-conditioned); see the module docstring, step 4.
 
     Returns
     -------
     DigitalDesign
-        method "delta", theta2_eq None; ``plant`` is the sampled (A_d, B_d, C, D).
+        method "delta", theta2_eq None; ``plant`` is the sampled (A_d, B_d, C, D). Q has row degree
+        nu (``Q = (delta I - Lambda) Q_o``, module docstring step 4).
 
     Raises
     ------
@@ -350,7 +363,6 @@ def digital_place(
         if m
         else None
     )
-    _check_q_structure(q_structure, problems)
     _raise_collected(problems)
     A, B, C, D = system
     A_d, B_d = delta_sampling(A, B, T)
@@ -359,7 +371,12 @@ def digital_place(
     observer = validate_pole_set(observer_poles, m * (nu - 1), name="observer_poles")
     P_F = closed_loop_denominator(P, delta_from_s(s_poles, T))
     G = default_input_gain(R, P, P_F) if G is None else np.asarray(G, dtype=float)
-    return _delta_design(T, None, (A_d, B_d, C, D), R, P, P_F, G, s_poles, observer, delay, q_structure)
+    Q_o = monic_denominator(delta_from_s(_exact_conjugates(observer), T), [nu - 1] * m, name="observer_poles")
+    Q = pm.multiply(delay_factor(delta_from_z(_exact_conjugates(delay), T)), Q_o)
+    # Theorem III.2.1 with Q of row degree nu: Q^-1 [K H] strictly proper
+    compensator = compensator_from_denominator(R, P, P_F, G, None, poles=delta_from_s(s_poles, T), Q=Q)
+    discrete_poles = np.concatenate([np.exp(s_poles * T), np.exp(observer * T), delay, np.zeros(m)])
+    return _delta_digital_design(T, None, (A_d, B_d, C, D), compensator, discrete_poles)
 
 
 def digital_design(
@@ -370,8 +387,7 @@ def digital_design(
     method="delta",
     params=None,
     kv=None,
-    delay_observer_poles=(0.0, 0.0),
-    q_structure="factored",
+    delay_observer_poles=(0.0, 0.0, 0.0, 0.0),
 ):
     """The arm's digital pole-placement controller at an equilibrium (see the module docstring).
 
@@ -394,13 +410,10 @@ def digital_design(
         Plant constants; default Table II.1.
     kv : float, optional
         Overrides ``params.kv`` (as in manipulator_design).
-    delay_observer_poles : sequence of 2 complex
-        The two further roots of |Q(delta)| of the delta design, z-plane (``|z| < 1``); default
-        0, 0 (deadbeat). Validated for every method, used by "delta" only.
-    q_structure : {"factored", "thesis"}
-        Q(delta) of the delta design: ``(delta I - Lambda) Q_o(delta)`` (default) or Eq.
-        III.4.13's structure of degree 3, which is ill-conditioned (module docstring, step 4).
-        Used by "delta" only.
+    delay_observer_poles : sequence of 4 complex
+        The four further roots of |Q(delta)| of the delta design, z-plane (``|z| < 1``): the first
+        two for Z1, the last two for Z2 (module docstring, step 4), each pair self-conjugate;
+        default all 0 (deadbeat). Validated for every method, used by "delta" only.
 
     Returns
     -------
@@ -411,7 +424,7 @@ def digital_design(
     InvalidSamplingError
         The sample period is not finite and > 0, or the method is unknown.
     InvalidPoleSetError
-        A pole set of the wrong count, not self-conjugate (each triple), not finite, with
+        A pole set of the wrong count, not self-conjugate (each triple or pair), not finite, with
         Re(s) >= 0, or a delay observer pole with ``|z| >= 1``.
     DesignError
         theta2_eq or kv not finite (kv not > 0); and the common base when problems of several
@@ -421,9 +434,9 @@ def digital_design(
     --------
     >>> d = digital_design(0.0, 1e-3)
     >>> d.A.shape, d.B.shape, d.C.shape
-    ((8, 8), (8, 4), (2, 8))
+    ((10, 10), (10, 4), (2, 10))
     >>> d.discrete_poles.size, bool(np.max(np.abs(d.discrete_poles)) < 1)
-    (14, True)
+    (16, True)
     >>> digital_design(0.0, -1e-3, method="euler")
     Traceback (most recent call last):
     ...
@@ -446,52 +459,207 @@ def digital_design(
     triples = validated_pole_triples(poles, pole_messages)
     problems += [(InvalidPoleSetError, message) for message in pole_messages]
     observer = _collect(problems, validate_pole_set, observer_poles, 4, name="observer_poles")
-    delay = _collect(problems, validate_discrete_pole_set, delay_observer_poles, 2, name="delay_observer_poles")
-    _check_q_structure(q_structure, problems)
+    delay = _collect(problems, validate_discrete_pole_set, delay_observer_poles, 4, name="delay_observer_poles")
+    if delay is not None:
+        for name, pair in (("delay_observer_poles[0:2]", delay[:2]), ("delay_observer_poles[2:4]", delay[2:])):
+            if not np.allclose(np.sort_complex(pair), np.sort_complex(np.conj(pair)), rtol=1e-9, atol=1e-12):
+                problems.append(
+                    (InvalidPoleSetError, f"{name} must be self-conjugate (real or a conjugate pair); got {pair.tolist()}")
+                )
     _raise_collected(problems)
     if method == "delta":
-        return _delta_arm_design(float(theta2_eq), T, triples, observer, delay, params, q_structure)
+        return _delta_arm_design(float(theta2_eq), T, triples, observer, delay, params)
     return _emulated_arm_design(float(theta2_eq), T, method, np.concatenate(triples), observer, params)
 
 
-def _delta_arm_design(theta2_eq, T, triples, observer, delay, params, q_structure):
+def _delta_arm_design(theta2_eq, T, triples, observer, delay, params):
     """Steps 1-5 of the module docstring for the arm."""
     A, B, C, D = linearize(0.0, theta2_eq, params)  # Eq. II.3.6; theta1 does not matter
     A_d, B_d = delta_sampling(A, B, T)
     R, P, _ = structure_theorem(A_d, B_d, C, D)  # tends to Eq. IV.1.1 as T -> 0
+    nu = require_relatively_right_prime(R, P).nu
+    m = B.shape[1]
     w = [pm.polynomial_from_roots(delta_from_s(triple, T)) for triple in triples]  # Eq. IV.1.3 in delta
     P_F, G = decoupled_denominator(R, P, w)  # Eqs. IV.1.2, IV.1.10
     poles = np.concatenate(triples)
-    return _delta_design(T, theta2_eq, (A_d, B_d, C, D), R, P, P_F, G, poles, observer, delay, q_structure)
-
-
-def _delta_design(T, theta2_eq, plant, R, P, P_F, G, poles, observer, delay, q_structure):
-    """The strictly proper compensator for P_F and G, and its difference equation with held u."""
-    nu = require_relatively_right_prime(R, P).nu
-    m = G.shape[0]
-    observer_deltas = delta_from_s(_exact_conjugates(observer), T)
-    delay_deltas = delta_from_z(_exact_conjugates(delay), T)
-    if q_structure == "thesis":
-        Q, _ = observer_denominator(np.concatenate([observer_deltas, delay_deltas]), m, nu, q_degree=nu)
-    else:
-        Q_o = monic_denominator(observer_deltas, [nu - 1] * m, name="observer_poles")  # degree nu - 1
-        Q = pm.multiply(delay_factor(delay_deltas), Q_o)
-    # Theorem III.2.1 with Q of row degree nu: Q^-1 [K H] strictly proper.
-    compensator = compensator_from_denominator(
-        R, P, P_F, G, np.concatenate([observer_deltas, delay_deltas]), poles=delta_from_s(poles, T), Q=Q
+    # Step 4: Q = Z2 Z1 Q_o with Q_o of Eq. III.4.13 (row degree nu - 1, the thesis' coupling).
+    Q_o = observer_denominator(delta_from_s(_exact_conjugates(observer), T), m, nu)[0]
+    Z1 = delay_factor(delta_from_z(_exact_conjugates(delay[:m]), T))
+    Z2 = delay_factor(delta_from_z(_exact_conjugates(delay[m:]), T))
+    Q3 = pm.multiply(Z1, Q_o)
+    particular = compensator_from_denominator(R, P, P_F, G, None, poles=delta_from_s(poles, T), Q=Q3)
+    Q = pm.multiply(Z2, Q3)
+    H0, K0 = pm.multiply(Z2, particular.H), pm.multiply(Z2, particular.K)
+    P_left, R_left = left_coprime_factors(R, P, nu)
+    plant = (A_d, B_d, C, D)
+    discrete_poles = np.concatenate(
+        [np.exp(poles * T), np.exp(np.asarray(observer) * T), delay, np.zeros(m)]
     )
+    observer_deltas = np.concatenate(
+        [delta_from_s(observer, T), delta_from_z(delay, T)]
+    )
+
+    def design_for(M):
+        # H = Z2 H_3 + M P~, K = Z2 K_3 - M R~: [M P~, -M R~] solves H R + K P = 0
+        H = pm.add(H0, np.einsum("ij,kjl->kil", M, P_left))[: nu + 1]
+        K = pm.subtract(K0, np.einsum("ij,kjl->kil", M, R_left))[: nu + 1]
+        compensator = Compensator(
+            G, H, K, Q, R, P, P_F, nu, None, None, delta_from_s(poles, T), observer_deltas
+        )
+        return _delta_digital_design(T, theta2_eq, plant, compensator, discrete_poles)
+
+    # M by least squares: the loop's disturbance response is affine in M, its poles do not move.
+    E = np.zeros((A.shape[0], m))
+    E[2, 0] = E[3, 1] = 1.0  # joint accelerations (the state is [theta, dtheta, ...], Eq. II.3.6)
+    continuous = manipulator_design(theta2_eq, poles, observer, params=params).compensator
+    target = _continuous_disturbance_response(continuous, A, B, C, D, E, DISTURBANCE_BAND)
+    unit = 1.0 / T**2  # [H, K] grow as 1/T^2 (Q normalised Gamma_r[Q] = I, row degree nu + 1)
+    base = disturbance_response(design_for(np.zeros((m, m))), A, B, C, E, DISTURBANCE_BAND)
+    columns = []
+    for i in range(m * m):
+        M = np.zeros(m * m)
+        M[i] = unit
+        response = disturbance_response(design_for(M.reshape(m, m)), A, B, C, E, DISTURBANCE_BAND)
+        columns.append((response - base).ravel())
+    columns = np.array(columns).T
+    residual = (target - base).ravel()
+    coefficients, *_ = np.linalg.lstsq(
+        np.vstack([columns.real, columns.imag]), np.concatenate([residual.real, residual.imag]), rcond=None
+    )
+    return design_for((coefficients * unit).reshape(m, m))
+
+
+def _delta_digital_design(T, theta2_eq, plant, compensator, discrete_poles):
+    """The strictly proper delta compensator and its held output as a :class:`DigitalDesign`.
+
+    The compensator's states are scaled by powers of 2 (:func:`scipy.linalg.matrix_balance`),
+    exact in floating point: the stored coefficients stay moderate and the loop's eigenvalues
+    accurate. The held u (the last m states) is not scaled, so C stays [0 I].
+    """
     A_w, B_w, C_w, D_w = compensator.state_space()
     if np.any(D_w):
-        raise DesignError("the delta compensator must be strictly proper (Q of row degree nu)")
+        raise DesignError("the delta compensator must be strictly proper (Q of row degree above nu - 1)")
+    m = compensator.inputs
     A, B, C, Phi, Gamma, S0 = _fold_held_output(
-        A_w, B_w[:, :m], B_w[:, m:], C_w, np.zeros((m, m)), np.zeros((m, B_w.shape[1] - m)), G, T
+        A_w, B_w[:, :m], B_w[:, m:], C_w, np.zeros((m, m)), np.zeros((m, B_w.shape[1] - m)), compensator.G, T
     )
-    discrete_poles = np.concatenate(
-        [np.exp(np.asarray(poles) * T), np.exp(np.asarray(observer) * T), delay, np.zeros(m)]
-    )
+    _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    scale = scale.copy()
+    scale[-m:] = 1.0
+    inverse = 1.0 / scale
+    A, Phi = inverse[:, None] * A * scale, inverse[:, None] * Phi * scale
+    B, Gamma, S0 = inverse[:, None] * B, inverse[:, None] * Gamma, inverse[:, None] * S0
+    C = C * scale
     return DigitalDesign(
-        T, "delta", theta2_eq, A, B, C, Phi, Gamma, G, discrete_poles, S0, compensator=compensator, plant=plant
+        T, "delta", theta2_eq, A, B, C, Phi, Gamma, compensator.G, np.asarray(discrete_poles), S0,
+        compensator=compensator, plant=plant,
     )
+
+
+def left_coprime_factors(R, P, nu):
+    """``P~(delta)``, ``R~(delta)`` with ``P~ R = R~ P`` and ``Gamma_r[P~] = I``: ``R P^-1 = P~^-1 R~``.
+
+    The left null space of the eliminant of index nu + 1 (rows R, sR, ..., s^nu R, P, ..., s^nu P;
+    :func:`controller_fmu.eliminant_matrix.eliminant_block`) is m-dimensional for a relatively
+    right prime pair whose eliminant has index nu; its vectors are the coefficients of
+    ``[P~, -R~]`` of degree nu (found here by SVD, on columns scaled to unit size).
+
+    Parameters
+    ----------
+    R : array_like, shape (deg+1, p, m)
+    P : array_like, shape (deg+1, m, m)
+        Relatively right prime, P column proper (as for :func:`controller_fmu.place`).
+    nu : int
+        The eliminant's index (:func:`controller_fmu.eliminant_matrix.eliminant_matrix`).
+
+    Returns
+    -------
+    P_left : numpy.ndarray, shape (nu + 1, p, p)
+        Row degree nu, ``P_left[nu] = I``.
+    R_left : numpy.ndarray, shape (nu + 1, p, m)
+
+    Examples
+    --------
+    Section III.5's plant, r(s) = s + 2, p(s) = s^2 - 2s - 3 (nu = 2):
+
+    >>> P_left, R_left = left_coprime_factors([2.0, 1.0], [-3.0, -2.0, 1.0], 2)
+    >>> (np.round(P_left[:, 0, 0], 12) + 0.0).tolist(), (np.round(R_left[:, 0, 0], 12) + 0.0).tolist()  # p~ = p, r~ = r
+    ([-3.0, -2.0, 1.0], [2.0, 1.0, 0.0])
+    """
+    R, P = pm.as_polynomial_matrix(R).real, pm.as_polynomial_matrix(P).real
+    p, m = R.shape[1], P.shape[1]
+    S, _ = eliminant_block(R, P, nu + 1)
+    scale = np.maximum(np.max(np.abs(S), axis=0), np.finfo(float).tiny)
+    _, _, vh = np.linalg.svd((S / scale).T)
+    null = vh[-p:]  # the p left null vectors of S
+    left_P = null[:, : (nu + 1) * p].reshape(p, nu + 1, p).transpose(1, 0, 2)
+    left_R = null[:, (nu + 1) * p :].reshape(p, nu + 1, m).transpose(1, 0, 2)
+    leading = np.linalg.inv(left_P[nu])
+    P_left = np.einsum("ij,kjl->kil", leading, left_P)
+    R_left = -np.einsum("ij,kjl->kil", leading, left_R)
+    P_left[nu] = np.eye(p)
+    return P_left, R_left
+
+
+def disturbance_response(design, A, B, C, E, omegas):
+    """Frequency response of the sampled loop from a disturbance ``d`` to the plant's output.
+
+    The continuous plant ``x' = A x + B u + E d``, ``y = C x`` is sampled with a zero-order hold
+    (u and d held over each period; d taken at mid-sample, a factor ``e^(j w T/2)``, which makes
+    the held d equivalent to the continuous one to O((wT)^2)) and closed with the digital
+    controller (one sample of delay, as in :class:`DigitalDesign`). The response is y at t_k.
+
+    Parameters
+    ----------
+    design : DigitalDesign
+    A, B, C : array_like
+        The continuous plant (n states, m inputs, p outputs; D = 0).
+    E : array_like, shape (n, q)
+        Where the disturbance enters (for the arm: joint accelerations, rows 2 and 3).
+    omegas : sequence of float
+        Frequencies [rad/s], below the Nyquist frequency pi/T.
+
+    Returns
+    -------
+    numpy.ndarray of complex, shape (len(omegas), p, q)
+
+    Examples
+    --------
+    At low frequency the loop holds the joints against a constant acceleration almost fully
+    (the compensator's gain is large), as the continuous design does:
+
+    >>> d = digital_design(0.0, 1e-3)
+    >>> A, B, C, _ = linearize(0.0, 0.0)
+    >>> E = np.zeros((6, 2)); E[2, 0] = E[3, 1] = 1.0
+    >>> disturbance_response(d, A, B, C, E, [0.1]).shape
+    (1, 2, 2)
+    """
+    A, B, C, E = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, C, E))
+    T = design.sample_period
+    n, m, q = A.shape[0], B.shape[1], E.shape[1]
+    block = np.zeros((n + m + q, n + m + q))
+    block[:n, :n] = A * T
+    block[:n, n:] = np.hstack([B, E]) * T
+    sampled = scipy.linalg.expm(block)
+    Phi_x, Gamma_u, Gamma_d = sampled[:n, :n], sampled[:n, n : n + m], sampled[:n, n + m :]
+    p = C.shape[0]
+    loop = np.block(
+        [[Phi_x, Gamma_u @ design.C], [design.Gamma[:, :p] @ C, design.Phi]]
+    )
+    into = np.vstack([Gamma_d, np.zeros((design.state_size, q))])
+    out = np.hstack([C, np.zeros((p, design.state_size))])
+    identity = np.eye(loop.shape[0])
+    return np.array(
+        [out @ np.linalg.solve(np.exp(1j * w * T) * identity - loop, into) * np.exp(0.5j * w * T) for w in omegas]
+    )
+
+
+def _continuous_disturbance_response(compensator, A, B, C, D, E, omegas):
+    """The continuous loop's response from d (``x' = A x + B u + E d``) to y, per frequency."""
+    A_loop, _, C_loop, _ = compensator.closed_loop_system(A, B, C, D)
+    into = np.vstack([E, np.zeros((A_loop.shape[0] - A.shape[0], E.shape[1]))])
+    identity = np.eye(A_loop.shape[0])
+    return np.array([C_loop @ np.linalg.solve(1j * w * identity - A_loop, into) for w in omegas])
 
 
 def _emulated_arm_design(theta2_eq, T, method, poles, observer, params):
@@ -591,12 +759,6 @@ def _fold_held_output(A_xi, B_u, B_y, C_xi, D_u, D_y, G, T):
 
 def _is_finite_real(value):
     return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _check_q_structure(q_structure, problems):
-    if q_structure not in Q_STRUCTURES:
-        allowed = ", ".join(repr(name) for name in Q_STRUCTURES)
-        problems.append((DesignError, f"q_structure must be one of {allowed}; got {q_structure!r}"))
 
 
 def _checked_sample_period(sample_period, problems):

@@ -27,6 +27,7 @@ only if it instantiated the FMU with ``loggingOn = fmi2True`` (pythonfmu filters
 
 from __future__ import annotations
 
+import ctypes
 import functools
 import hashlib
 import json
@@ -582,7 +583,13 @@ class CosimSlave(Fmi2Slave):
         raise FmuError(problems)
 
     def _pin(self):
-        _PINNED.append((type(self), self, self.log_queue))
+        pinned = (type(self), self, self.log_queue)
+        _PINNED.append(pinned)
+        # and one reference that nothing ever releases, not even the interpreter's finalisation (which
+        # clears _PINNED): a master that, as FMI 2.0 requires, makes no further call on an instance
+        # that returned fmi2Fatal never frees it, and its over-released objects must outlive the process
+        for obj in pinned:
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
 
     def _check_bundled_sources(self):
         """Warn if a bundled module was imported from elsewhere with different code."""

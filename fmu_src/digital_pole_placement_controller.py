@@ -36,7 +36,7 @@ def _variables():
     # no direct feedthrough: u changes only at sample instants, from inputs sampled a period before
     variables = common.interface_variables(
         law, depends_on=(),
-        initial_depends_on=common.INPUTS + ("theta1_eq", "sample_period", "design_method", "z_obs5", "z_obs6")
+        initial_depends_on=common.INPUTS + ("theta1_eq", "sample_period", "design_method", "z_obs5", "z_obs6", "z_obs7", "z_obs8")
         + common.DESIGN_INPUTS)
     variables += common.design_variables()
     variables.append(fmi.real_parameter(
@@ -48,10 +48,11 @@ def _variables():
         "0 the delta-operator redesign (exact for the sampled loop), 1 ZOH emulation, 2 Tustin emulation "
         "of the continuous compensator", min=0, max=2))
     variables.append(fmi.real_parameter(
-        "z_obs5", 0.0, None, "delay observer pole 5, z-plane (|z| < 1; 0 deadbeat): a root of |Q| the "
-        "delta redesign adds for the sample of computation delay"))
-    variables.append(fmi.real_parameter(
-        "z_obs6", 0.0, None, "delay observer pole 6, z-plane (|z| < 1; 0 deadbeat)"))
+        "z_obs5", 0.0, None, "delay observer pole 5, z-plane (|z| < 1; 0 deadbeat): one of the four roots "
+        "of |Q| the delta redesign adds for the sample of computation delay (z_obs5, z_obs6: first factor)"))
+    for index in (6, 7, 8):
+        variables.append(fmi.real_parameter(
+            f"z_obs{index}", 0.0, None, f"delay observer pole {index}, z-plane (|z| < 1; 0 deadbeat)"))
     variables += common.gain_variables()
     return variables
 
@@ -67,7 +68,7 @@ class DigitalPolePlacementController(fmi.CosimSlave):
         "delay): samples v and y every sample_period, holds u in between, extrapolates nothing. "
         "Couple it with any plant FMU that holds its inputs (PlanarArm's default) at a communication "
         "step of sample_period (or sample_period/k): the loop is then exactly the sampled-data loop "
-        "of the design (10 deg step, T = 1 ms: within 1e-3 deg of the continuous thesis design)."
+        "of the design (10 deg step, T = 1 ms: within 1e-3 deg of the continuous thesis design on the linear arm, 2e-3 deg on the nonlinear arm)."
     )
     VARIABLES = _variables()
     DEFAULT_EXPERIMENT = (0.0, 6.0, DEFAULT_SAMPLE_PERIOD)
@@ -95,7 +96,7 @@ class DigitalPolePlacementController(fmi.CosimSlave):
         if problems:
             raise fmi.FmuError(problems)
         design = digital_design(p["theta2_eq"], T, poles=poles, observer_poles=observer, method=method,
-                                params=params, delay_observer_poles=(p["z_obs5"], p["z_obs6"]))
+                                params=params, delay_observer_poles=tuple(p[f"z_obs{index}"] for index in (5, 6, 7, 8)))
         self.design = design
         self._T = float(T)
         self._A = tuple(tuple(float(x) for x in row) for row in design.A)

@@ -323,7 +323,10 @@ def _discussion(lines, v8):
         "h = 0.47 ms (cosim.analysis.coupling, confirmed by the coupling table above); with the real poles at -90/-80",
         "(Table V.7) it diverges above 22 us. Input extrapolation inside the FMUs makes FMI coupling work:",
         "quadratic extrapolation is stable to 0.60 ms and, with the start of each transient refined, stays",
-        "within 2.5e-4 deg of the continuous loop at 0.5 ms.",
+        "within 2.5e-4 deg of the continuous loop at 0.5 ms. The digital controller (its section above) needs",
+        "neither: redesigned for the sampled arm with the master's sample of delay, a plain held coupling is",
+        "its design loop, and its disturbance rejection is matched to the continuous design's, so the",
+        "nonlinear arm follows the continuous loop as closely as the linear one does.",
         "",
     ]
 

@@ -5,7 +5,7 @@ plant) sampled with a zero-order hold straight from scipy.linalg.expm, closed wi
 difference equation ``s_(k+1) = s_k + T (A s_k + B e_k)``, ``u_k = C s_k``. Nothing of the design's
 code path (delta_sampling, structure theorem, eliminant, realisation) enters it.
 
-Run as a script (``python tests/controller_fmu/test_digital_design.py``) to print the numbers
+Run as a script (``python tests/controller_fmu/test_digital.py``) to print the numbers
 behind the assertions: pole errors, the step-response deviations per sample period for every
 method, and their stability.
 """
@@ -34,7 +34,13 @@ from controller_fmu import (
 )
 from controller_fmu import polynomial_matrix as pm
 from controller_fmu.companion_form import controllable_companion_form
-from controller_fmu.digital import delta_from_s, delta_from_z, delta_sampling
+from controller_fmu.digital import (
+    delta_from_s,
+    delta_from_z,
+    delta_sampling,
+    disturbance_response,
+    left_coprime_factors,
+)
 from controller_fmu.manipulator import manipulator_factorisation
 from plant_fmu.linearization import linear_coefficients, linearize
 from plant_fmu.parameters import TABLE_II_1
@@ -107,6 +113,16 @@ def _delta_pole_errors(design, A, B, C, D):
     return np.abs(eigenvalues[rows] - wanted[columns]) / np.maximum(np.abs(wanted[columns]), 1.0)
 
 
+def _matched_wanted(design, A, B, C, D):
+    """The wanted delta poles in the order of :func:`_delta_pole_errors`' errors."""
+    L, _, _ = _sampled_loop(design, A, B, C, D)
+    T = design.sample_period
+    eigenvalues = np.linalg.eigvals((L - np.eye(L.shape[0])) / T)
+    wanted = (design.discrete_poles - 1.0) / T
+    rows, columns = linear_sum_assignment(np.abs(eigenvalues[:, None] - wanted[None, :]))
+    return wanted[columns]
+
+
 def _characteristic_ratio(design, A, B, C, D):
     """max |det(zI - L) / prod(z - wanted) - 1| on the circle |z| = 1.5 (size + 1 points).
 
@@ -134,30 +150,39 @@ def _arm(theta2_deg):
 def test_sampled_arm_loop_has_exactly_the_discrete_poles(theta2_deg, T):
     design = digital_design(math.radians(theta2_deg), T)
     plant = _arm(theta2_deg)
-    assert design.discrete_poles.size == 14 and design.state_size == 8
+    assert design.discrete_poles.size == 16 and design.state_size == 10
+    # the characteristic polynomial, well-conditioned: measured <= 1.5e-9
+    assert _characteristic_ratio(design, *plant) < 1e-8
+    # the eigenvalues: the slow ones (|delta| < 10 1/s) to 1e-5 1/s (measured <= 8.5e-6 at 0.1 ms),
+    # the rest within 1e-3 relative (measured <= 5.6e-4: six roots at z = 0 and, at T = 10 ms,
+    # e^(-900 T) = 1.2e-4 make a near-defective cluster whose eigenvalues are sensitive)
     errors = _delta_pole_errors(design, *plant)
-    assert np.max(errors) < 5e-7, errors  # measured <= 5e-8 (the slow poles; delta relative)
-    assert _characteristic_ratio(design, *plant) < 1e-9
+    slow = np.abs(_matched_wanted(design, *plant)) < 10.0
+    assert np.max(errors[slow]) < 1e-5, errors
+    assert np.max(errors) < 1e-3, errors
     assert np.max(np.abs(design.discrete_poles)) < 1.0
 
 
 def test_discrete_poles_are_the_documented_set():
     T = 2e-3
-    design = digital_design(0.3, T, delay_observer_poles=(0.1, -0.2))
+    delay = (0.1, -0.2, 0.3 + 0.2j, 0.3 - 0.2j)
+    design = digital_design(0.3, T, delay_observer_poles=delay)
     expected = np.concatenate(
-        [np.exp(np.array(THESIS_POLES) * T), np.exp(np.array([-0.5, -1.0, -1.1, -1.5]) * T), [0.1, -0.2, 0, 0]]
+        [np.exp(np.array(THESIS_POLES) * T), np.exp(np.array([-0.5, -1.0, -1.1, -1.5]) * T), delay, [0, 0]]
     )
     np.testing.assert_allclose(design.discrete_poles, expected, rtol=0, atol=1e-15)
-    errors = _delta_pole_errors(design, *linearize(0.0, 0.3, TABLE_II_1))
-    assert np.max(errors) < 5e-7
+    plant = linearize(0.0, 0.3, TABLE_II_1)
+    assert _characteristic_ratio(design, *plant) < 1e-8
+    assert np.max(_delta_pole_errors(design, *plant)) < 1e-5  # only two roots at z = 0 now
 
 
-def test_delta_compensator_is_strictly_proper_with_Q_of_degree_nu():
+def test_delta_compensator_is_strictly_proper_with_Q_of_degree_nu_plus_1():
     design = digital_design(0.0, 1e-3)
     compensator = design.compensator
-    assert compensator.nu == 3 and compensator.q_degree == 3
+    assert compensator.nu == 3 and compensator.q_degree == 4
     assert eliminant_matrix(compensator.R, compensator.P).matrix.shape == (12, 12)
-    assert pm.determinant_degree(compensator.Q) == 6
+    determinant = pm.determinant(compensator.Q)  # degree 8, monic (coefficients up to 1e20: no tolerance test)
+    assert determinant.size == 9 and determinant[-1] == pytest.approx(1.0, rel=1e-12)
     _, _, _, D_w = compensator.state_space()
     assert np.all(D_w == 0.0)
     # the polynomial identity of Theorem III.2.1, in delta
@@ -208,7 +233,7 @@ def test_difference_equation_forms_agree():
     T = design.sample_period
     np.testing.assert_allclose(design.Phi, np.eye(design.state_size) + T * design.A, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(design.Gamma, T * design.B, rtol=1e-12, atol=1e-15)
-    np.testing.assert_array_equal(design.C, np.hstack([np.zeros((2, 6)), np.eye(2)]))
+    np.testing.assert_array_equal(design.C, np.hstack([np.zeros((2, 8)), np.eye(2)]))
     rng = np.random.default_rng(3)
     state = design.initial_state()
     for _ in range(5):
@@ -218,34 +243,77 @@ def test_difference_equation_forms_agree():
     assert np.all(design.output(design.initial_state()) == 0.0)
 
 
-def test_Q_is_a_delay_factor_times_the_observer_Q():
-    """Q = (delta I - Lambda) Q_o; deadbeat: delta I - Lambda = (delta + 1/T) I = (z/T) I."""
+def test_Q_is_two_delay_factors_times_the_thesis_observer_Q():
+    """Q = Z2 Z1 Q_o with Q_o of Eq. III.4.13; deadbeat: Z_i = (delta + 1/T) I = (z/T) I."""
     T = 1e-3
     design = digital_design(0.0, T)
-    o = delta_from_s([-0.5, -1.0, -1.1, -1.5], T).real
-    expected = np.zeros((4, 2, 2))  # diag((d + 1/T)(d - o1)(d - o2), (d + 1/T)(d - o3)(d - o4))
-    expected[:, 0, 0] = np.poly([-1 / T, o[0], o[1]])[::-1]
-    expected[:, 1, 1] = np.poly([-1 / T, o[2], o[3]])[::-1]
+    Q_o, _ = observer_denominator(delta_from_s([-0.5, -1.0, -1.1, -1.5], T).real, 2, 3)
+    np.testing.assert_array_equal(Q_o[0, 1, 0], -1.0)  # Eq. III.4.13: -1 below the diagonal
+    delay = np.array([1.0 / T**2, 2.0 / T, 1.0])  # (delta + 1/T)^2
+    expected = np.einsum("a,bij->abij", delay, Q_o)  # coefficient a + b of the product
+    expected = np.array([sum(expected[a, k - a] for a in range(3) if 0 <= k - a < 3) for k in range(5)])
     np.testing.assert_allclose(design.compensator.Q, expected, rtol=1e-12, atol=1e-12 * np.max(np.abs(expected)))
-    complex_pair = digital_design(0.0, T, delay_observer_poles=(0.1 + 0.1j, 0.1 - 0.1j))
+    roots = (0.1 + 0.1j, 0.1 - 0.1j, 0.2, -0.3)
+    complex_pair = digital_design(0.0, T, delay_observer_poles=roots)
     np.testing.assert_allclose(
         pm.determinant(complex_pair.compensator.Q),
-        pm.polynomial_from_roots(
-            np.concatenate([delta_from_s([-0.5, -1.0, -1.1, -1.5], T), delta_from_z([0.1 + 0.1j, 0.1 - 0.1j], T)])
-        ),
+        pm.polynomial_from_roots(np.concatenate([delta_from_s([-0.5, -1.0, -1.1, -1.5], T), delta_from_z(roots, T)])),
         rtol=1e-10,
     )
-    assert np.max(_delta_pole_errors(complex_pair, *_arm(0.0))) < 5e-6  # measured 1.4e-9
+    assert _characteristic_ratio(complex_pair, *_arm(0.0)) < 1e-8
 
 
-def test_thesis_structure_of_Q_is_ill_conditioned():
-    """Eq. III.4.13's Q of degree nu solves the same identity but needs ~1e4 times larger [H, K]."""
-    factored = digital_design(0.0, 1e-3)
-    thesis = digital_design(0.0, 1e-3, q_structure="thesis")
-    Q = thesis.compensator.Q
-    np.testing.assert_array_equal(Q[0, 1, 0], -1.0)  # Eq. III.4.13: -1 below the diagonal
-    np.testing.assert_allclose(pm.determinant(Q), pm.determinant(factored.compensator.Q), rtol=1e-9)
-    assert np.max(np.abs(thesis.compensator.HK)) > 1e3 * np.max(np.abs(factored.compensator.HK))
+def test_compensator_solves_theorem_III_2_1_for_any_M():
+    """H R + K P = Q F (Theorem III.2.1, in delta) holds for the fitted M: [M P~, -M R~] adds zero."""
+    compensator = digital_design(0.5, 2e-3).compensator
+    left = pm.add(pm.multiply(compensator.H, compensator.R), pm.multiply(compensator.K, compensator.P))
+    right = pm.multiply(compensator.Q, compensator.F)
+    scale = np.max(np.abs(right))
+    np.testing.assert_allclose(pm.subtract(left, right)[: right.shape[0]], 0.0, atol=1e-11 * scale)
+    P_left, R_left = left_coprime_factors(compensator.R, compensator.P, compensator.nu)
+    np.testing.assert_array_equal(P_left[-1], np.eye(2))
+    for point in (-3.0 + 2.0j, 40.0j, 700.0):  # P~^-1 R~ = R P^-1
+        np.testing.assert_allclose(
+            np.linalg.solve(pm.evaluate(P_left, point), pm.evaluate(R_left, point)),
+            pm.evaluate(compensator.R, point) @ np.linalg.inv(pm.evaluate(compensator.P, point)),
+            rtol=1e-6,  # measured 3.8e-8: the delta-domain coefficients span 1e-3..1e9
+        )
+
+
+def test_left_coprime_factors_of_section_III_5():
+    """r(s) = s + 2, p(s) = s^2 - 2s - 3 (nu = 2): P~ = p, R~ = r (scalar, monic)."""
+    P_left, R_left = left_coprime_factors([2.0, 1.0], [-3.0, -2.0, 1.0], 2)
+    np.testing.assert_allclose(P_left[:, 0, 0], [-3.0, -2.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(R_left[:, 0, 0], [2.0, 1.0, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize("theta2_deg", (0.0, 90.0))
+def test_disturbance_response_follows_the_continuous_design(theta2_deg):
+    """The fitted M makes the sampled loop reject joint accelerations as the continuous loop does.
+
+    The continuous loop's response comes from manipulator_design's compensator closed around the
+    linear arm (state space, s-plane), the sampled one from the hand-built ZOH loop of this file.
+    """
+    A, B, C, D = _arm(theta2_deg)
+    E = np.zeros((6, 2))
+    E[2, 0] = E[3, 1] = 1.0
+    A_c, _, C_c, _ = manipulator_design(math.radians(theta2_deg)).compensator.closed_loop_system(A, B, C, D)
+    E_c = np.vstack([E, np.zeros((A_c.shape[0] - 6, 2))])
+    omegas = np.logspace(-1.0, 1.0, 7)
+    continuous = np.array([C_c @ np.linalg.solve(1j * w * np.eye(A_c.shape[0]) - A_c, E_c) for w in omegas])
+    mismatch = []
+    for T in (2e-3, 1e-3, 1e-4):
+        design = digital_design(math.radians(theta2_deg), T)
+        L, _, L_y = _sampled_loop(design, A, B, C, D)
+        Phi_E = _zoh(A, E, T)[1]
+        into = np.vstack([Phi_E, np.zeros((design.state_size, 2))])
+        sampled = np.array(
+            [L_y @ np.linalg.solve(np.exp(1j * w * T) * np.eye(L.shape[0]) - L, into) * np.exp(0.5j * w * T) for w in omegas]
+        )
+        np.testing.assert_allclose(sampled, disturbance_response(design, A, B, C, E, omegas), rtol=1e-8)
+        mismatch.append(np.max(np.abs(sampled - continuous)) / np.max(np.abs(continuous)))
+    # first order in T: measured 3.1e-2, 1.8e-2, 2.0e-3
+    assert mismatch[0] > mismatch[1] > mismatch[2] and mismatch[1] < 0.03, mismatch
 
 
 # --- b. random plants: digital_place ----------------------------------------------------------
@@ -449,16 +517,15 @@ def test_observer_denominator_of_degree_nu_has_the_roots():
     np.testing.assert_array_equal(pm.leading_row_matrix(Q), np.eye(2))
 
 
-@pytest.mark.parametrize("q_structure", ["factored", "thesis"])
-def test_state_space_realises_Q_inverse_K_H(q_structure):
-    compensator = digital_design(0.4, 5e-3, q_structure=q_structure).compensator
+def test_state_space_realises_Q_inverse_K_H():
+    compensator = digital_design(0.4, 5e-3).compensator
     A_w, B_w, C_w, D_w = compensator.state_space()
-    assert A_w.shape == (6, 6) and np.all(D_w == 0.0)
+    assert A_w.shape == (8, 8) and np.all(D_w == 0.0)
     N = np.concatenate([compensator.K, compensator.H], axis=2)
     for point in (-7.0 + 3.0j, 50.0j, 300.0):
-        realised = C_w @ np.linalg.solve(point * np.eye(6) - A_w, B_w)
+        realised = C_w @ np.linalg.solve(point * np.eye(8) - A_w, B_w)
         fraction = np.linalg.solve(pm.evaluate(compensator.Q, point), pm.evaluate(N, point))
-        np.testing.assert_allclose(realised, fraction, rtol=1e-8 * (1e4 if q_structure == "thesis" else 1))
+        np.testing.assert_allclose(realised, fraction, rtol=1e-8)
 
 
 def test_continuous_state_space_unchanged_for_the_thesis_degree():
@@ -498,16 +565,21 @@ def test_q_degree_outside_nu_minus_1_and_nu_is_refused():
         ({"poles": (-1, -2, math.nan, -1, -2, -3)}, InvalidPoleSetError, "poles: every pole must be finite"),
         ({"observer_poles": (-1, -2, -3)}, InvalidPoleSetError, "observer_poles: expected 4 values, got 3"),
         (
-            {"delay_observer_poles": (0.0, 1.0)},
+            {"delay_observer_poles": (0.0, 0.0, 0.0, 1.0)},
             InvalidPoleSetError,
             r"delay_observer_poles: every pole must lie inside the unit circle \(\|z\| < 1\); got 1",
         ),
         (
-            {"delay_observer_poles": (0.5j, 0.2)},
+            {"delay_observer_poles": (0.5j, 0.2, 0.0, 0.0)},
             InvalidPoleSetError,
             "delay_observer_poles: the set must be self-conjugate",
         ),
-        ({"q_structure": "companion"}, DesignError, "q_structure must be one of 'factored', 'thesis'"),
+        (
+            {"delay_observer_poles": (0.5j, 0.2, -0.5j, 0.0)},
+            InvalidPoleSetError,
+            r"delay_observer_poles\[0:2\] must be self-conjugate",
+        ),
+        ({"delay_observer_poles": (0.0, 0.0)}, InvalidPoleSetError, "delay_observer_poles: expected 4 values, got 2"),
         ({"kv": -1.0}, DesignError, "kv must be a positive finite number"),
     ],
 )
@@ -520,7 +592,7 @@ def test_bad_arguments_raise_a_typed_error_naming_the_parameter(arguments, error
 
 def test_every_problem_is_reported_at_once():
     with pytest.raises(DesignError) as info:
-        digital_design(math.nan, -1.0, poles=(-1, -2), method="bilinear", delay_observer_poles=(2.0, 0.0))
+        digital_design(math.nan, -1.0, poles=(-1, -2), method="bilinear", delay_observer_poles=(2.0, 0.0, 0.0, 0.0))
     problems = info.value.problems
     assert len(problems) == 5, problems  # theta2_eq, sample_period, method, poles, delay poles
     assert type(info.value) is DesignError  # problems of several kinds: their common base
@@ -548,7 +620,7 @@ def test_difference_equation_is_the_sampled_compensator_with_one_sample_delay(me
     design = digital_design(0.0, T, method=method)
     if method == "delta":  # the delta compensator in z form
         A_w, B_w, C_w, D_w = design.compensator.state_space()
-        Ad, Bd, Cd, Dd = np.eye(6) + T * A_w, T * B_w, C_w, D_w
+        Ad, Bd, Cd, Dd = np.eye(A_w.shape[0]) + T * A_w, T * B_w, C_w, D_w
         G = design.G
     else:
         continuous = design.continuous_design
@@ -589,17 +661,15 @@ def test_emulation_discrete_poles_and_type():
 
 def report():
     """Print the pole errors, the deviation table and the stability of every method."""
-    print("a. arm, max delta-relative pole error of the hand-built sampled loop (factored Q | thesis Q):")
+    print("a. arm, max delta-relative pole error of the hand-built sampled loop, characteristic polynomial:")
     for theta2_deg in ARM_ANGLES_DEG:
         for T in ARM_PERIODS:
             plant = _arm(theta2_deg)
-            factored = digital_design(math.radians(theta2_deg), T)
-            thesis = digital_design(math.radians(theta2_deg), T, q_structure="thesis")
+            design = digital_design(math.radians(theta2_deg), T)
             print(
                 f"   theta20 = {theta2_deg:6.1f} deg  T = {T * 1e3:5.1f} ms:  "
-                f"{np.max(_delta_pole_errors(factored, *plant)):.1e}  "
-                f"(char. poly {_characteristic_ratio(factored, *plant):.0e})  |  "
-                f"{np.max(_delta_pole_errors(thesis, *plant)):.1e}"
+                f"{np.max(_delta_pole_errors(design, *plant)):.1e}  "
+                f"(char. poly {_characteristic_ratio(design, *plant):.0e})"
             )
     worst_poles = max(np.max(_delta_pole_errors(c[4], *c[:4])) for c in RANDOM_CASES)
     worst_ratio = max(_characteristic_ratio(c[4], *c[:4]) for c in RANDOM_CASES)

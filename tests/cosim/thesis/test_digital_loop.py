@@ -52,12 +52,12 @@ def test_with_the_linear_arm_the_loop_is_the_exact_sampled_loop(fmu_paths, comm_
         np.testing.assert_allclose(result[name], exact[name], rtol=0, atol=1e-7)  # V
 
 
-@pytest.mark.parametrize("plant, bound_deg", [("linear", 2e-3), ("nonlinear", 0.5)])
+@pytest.mark.parametrize("plant, bound_deg", [("linear", 2e-3), ("nonlinear", 5e-3)])
 def test_the_delta_redesign_at_1_kHz_follows_the_continuous_design(fmu_paths, plant, bound_deg):
     """10 deg step at theta20 = 0: the digital loop against the continuous thesis design (the
-    monolithic loop, same plant). Measured: linear 8.8e-4 deg; nonlinear 0.44 deg, first order in T
-    (the delay-compensating design rejects the arm's Coriolis accelerations ~6 times less well than the
-    continuous design: the report's digital section)."""
+    monolithic loop, same plant). Measured: linear 8.8e-4 deg; nonlinear 1.9e-3 deg (the design's M
+    matches the continuous loop's rejection of joint accelerations, so the arm's Coriolis terms are
+    rejected as the thesis' compensator rejects them)."""
     theta0 = (0.0, 0.0)
     command = StepCommand(theta0, (STEP, STEP))
     name = {"linear": "PlanarArmLinear", "nonlinear": "PlanarArm"}[plant]
