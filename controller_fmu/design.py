@@ -41,7 +41,8 @@ class Compensator:
     ----------
     G : numpy.ndarray, shape (m, m)
     H : numpy.ndarray, shape (nu, m, p)
-        Polynomial matrix H(s), coefficient of s^k at index k.
+        Polynomial matrix H(s), coefficient of s^k at index k (degree nu - 1 from Theorem III.2.1;
+        the arm's digital design adds terms up to degree nu, below its Q's row degree nu + 1).
     K : numpy.ndarray, shape (nu, m, m)
     Q : numpy.ndarray, shape (k + 1, m, m)
         Row proper with all row degrees k and Gamma_r[Q] = I (for k >= 1): Eq. III.4.13's

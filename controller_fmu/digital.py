@@ -173,7 +173,8 @@ class DigitalDesign:
           design's closed-loop and observer poles, and m zeros. Emulation only approximates them
           (for small T).
     compensator : Compensator or None
-        For "delta": the delta-domain compensator (H, K, Q of row degree nu, R, P, P_F, ...),
+        For "delta": the delta-domain compensator (H, K, Q of row degree nu for :func:`digital_place`,
+        nu + 1 for the arm; R, P, P_F, ...),
         polynomials in delta. None for emulation.
     continuous_design : ManipulatorDesign or None
         For "zoh", "tustin": the emulated continuous design. None for "delta".

@@ -114,7 +114,8 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
         "**Settling time** (the thesis does not define it): the time after which both joints stay within "
         f"{SETTLING_BAND.describe()} of their targets (see `cosim.thesis.metrics`). **Peak overshoot**: how far a joint passes its target, the larger of the two joints. "
         "**Max. error**: nonlinear minus linear response, the signed value of largest magnitude over both joints. "
-        "**Slip**: |tau| > 4.3 N.m on either joint.",
+        "**Slip**: a stepper's electrical torque angle beyond 45 deg(el) on either joint (Fig. II.2; with the "
+        "thesis' linear torque model, |tau| > 4.3 N.m).",
         "",
     ]
     _tables_section(lines)
@@ -383,7 +384,7 @@ def _other_figures(lines, results, figures, jobs):
         lines += [
             "## What slip does (beyond the thesis)",
             "",
-            "The thesis only flags slip (|tau| > 4.3 N.m). PlanarArm's `torque_model = 1` makes the stepper's",
+            "The thesis only flags slip (torque angle > 45 deg(el), |tau| > 4.3 N.m). PlanarArm's `torque_model = 1` makes the stepper's",
             "torque-angle characteristic saturate instead: linear up to 45 electrical degrees (4.3 N.m at the",
             "joint, Fig. II.2), constant beyond. With it the 30 deg step still settles, after a large",
             "excursion; at 50 deg the drives wind up past the rotors and the arm is lost (it spins away): the",
