@@ -40,10 +40,10 @@ class Compensator:
     Attributes
     ----------
     G : numpy.ndarray, shape (m, m)
-    H : numpy.ndarray, shape (nu, m, p)
+    H : numpy.ndarray, shape (nu, m, p) (or (nu + 1, m, p), see below)
         Polynomial matrix H(s), coefficient of s^k at index k (degree nu - 1 from Theorem III.2.1;
         the arm's digital design adds terms up to degree nu, below its Q's row degree nu + 1).
-    K : numpy.ndarray, shape (nu, m, m)
+    K : numpy.ndarray, shape (nu, m, m) (or (nu + 1, m, m), as H)
     Q : numpy.ndarray, shape (k + 1, m, m)
         Row proper with all row degrees k and Gamma_r[Q] = I (for k >= 1): Eq. III.4.13's
         structure unless another Q was given (:func:`compensator_from_denominator`). The thesis has
@@ -54,10 +54,11 @@ class Compensator:
         The closed-loop denominator, ``F(s) = P(s) - P_F(s)`` (Eq. III.3.5).
     nu : int
         The index of the eliminant matrix (Definition III.4.1).
-    HK : numpy.ndarray, shape (m, nu (p + m))
-        The constant matrix [H, K] of Eq. III.4.11 (columns H_0, ..., H_(nu-1), K_0, ...).
-    beta : numpy.ndarray
-        The constant matrix with ``Q(s) F(s) = beta S_e(s)`` (Eq. III.4.17).
+    HK : numpy.ndarray, shape (m, nu (p + m)), or None
+        The constant matrix [H, K] of Eq. III.4.11 (columns H_0, ..., H_(nu-1), K_0, ...); None for
+        the arm's digital compensator, whose H and K are not one solution of Eq. III.4.11.
+    beta : numpy.ndarray or None
+        The constant matrix with ``Q(s) F(s) = beta S_e(s)`` (Eq. III.4.17); None as HK.
     poles, observer_poles : numpy.ndarray of complex
         The closed-loop poles (roots of |P_F(s)|) and the roots of |Q(s)|.
     """
@@ -119,8 +120,8 @@ class Compensator:
         C : numpy.ndarray, shape (m, m k)
         D : numpy.ndarray, shape (m, m + p)
             ``D[:, :m]`` is the direct path from u (zero when Q^-1 K is strictly proper, as for
-            the arm), ``D[:, m:]`` the direct feedthrough from y; all of D is zero when k = nu
-            (H and K have degree nu - 1 < k).
+            the arm), ``D[:, m:]`` the direct feedthrough from y; all of D is zero when k >= nu
+            and H, K have degree below k (the digital designs).
 
         Examples
         --------
@@ -180,10 +181,10 @@ class Compensator:
         A second, state-space route to the closed loop, independent of the polynomial algebra;
         its eigenvalues are the poles and the roots of |Q(s)|.
         """
-        Ac, Bc, _, _ = self.state_space()
+        Ac, Bc, Cc, Dc = self.state_space()
         m = self.inputs
         Bu, By = Bc[:, :m], Bc[:, m:]
-        U_x, U_y, U_v = self.output_law()
+        U_x, U_y, U_v = output_law(Cc, Dc, self.G)
         # u = U_x xc + U_y (C x + D u) + U_v v  =>  u = M (U_x xc + U_y C x + U_v v)
         M = np.linalg.inv(np.eye(m) - U_y @ D)
         u_x, u_c, u_v = M @ U_y @ C, M @ U_x, M @ U_v

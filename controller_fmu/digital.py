@@ -63,7 +63,7 @@ The delta design (``method="delta"``)
 
 The compensator's states are scaled by powers of 2 (:func:`scipy.linalg.matrix_balance`): exact in
 floating point, it keeps the stored coefficients moderate (with the normalisation Gamma_r[Q] = I,
-[H, K] reach 1e8 at T = 1 ms; the difference equation's stay below 1e4).
+the arm's H and K reach 1.4e8 and 4.9e9 at T = 1 ms; the balanced A and B 5e3 and 1.1e5).
 
 Emulation (``method="zoh"``, ``"tustin"``)
 -----------------------------------------
@@ -88,6 +88,7 @@ from plant_fmu.parameters import TABLE_II_1
 
 from . import polynomial_matrix as pm
 from .companion_form import validate_state_space
+from .discretization import polynomial_hold_discretization
 from .design import (
     Compensator,
     _exact_conjugates,
@@ -264,11 +265,8 @@ def delta_sampling(A, B, sample_period):
     T = _checked_sample_period(sample_period, problems)
     _raise_collected(problems)
     A, B = np.atleast_2d(np.asarray(A, dtype=float)), np.atleast_2d(np.asarray(B, dtype=float))
-    n = A.shape[0]
-    block = np.zeros((2 * n, 2 * n))
-    block[:n, :n] = A * T
-    block[:n, n:] = np.eye(n) * T
-    Psi = scipy.linalg.expm(block)[:n, n:] / T
+    _, (integral,) = polynomial_hold_discretization(A, np.eye(A.shape[0]), T, 0)  # T Psi
+    Psi = integral / T
     return A @ Psi, Psi @ B
 
 
@@ -515,12 +513,13 @@ def _delta_arm_design(theta2_eq, T, triples, observer, delay, params):
     continuous = manipulator_design(theta2_eq, poles, observer, params=params).compensator
     target = _continuous_disturbance_response(continuous, A, B, C, D, E, DISTURBANCE_BAND)
     unit = 1.0 / T**2  # [H, K] grow as 1/T^2 (Q normalised Gamma_r[Q] = I, row degree nu + 1)
-    base = disturbance_response(design_for(np.zeros((m, m))), A, B, C, E, DISTURBANCE_BAND)
+    sampled_plant = _zoh_with_disturbance(A, B, E, T)  # the same for every M
+    base = _sampled_disturbance_response(design_for(np.zeros((m, m))), sampled_plant, C, DISTURBANCE_BAND)
     columns = []
     for i in range(m * m):
         M = np.zeros(m * m)
         M[i] = unit
-        response = disturbance_response(design_for(M.reshape(m, m)), A, B, C, E, DISTURBANCE_BAND)
+        response = _sampled_disturbance_response(design_for(M.reshape(m, m)), sampled_plant, C, DISTURBANCE_BAND)
         columns.append((response - base).ravel())
     columns = np.array(columns).T
     residual = (target - base).ravel()
@@ -635,15 +634,23 @@ def disturbance_response(design, A, B, C, E, omegas):
     >>> disturbance_response(d, A, B, C, E, [0.1]).shape
     (1, 2, 2)
     """
-    A, B, C, E = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, C, E))
+    return _sampled_disturbance_response(design, _zoh_with_disturbance(A, B, E, design.sample_period), C, omegas)
+
+
+def _zoh_with_disturbance(A, B, E, T):
+    """(Phi, Gamma_u, Gamma_d): ``x' = A x + B u + E d`` sampled with u and d held over T."""
+    A, B, E = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, E))
+    Phi, (Gamma,) = polynomial_hold_discretization(A, np.hstack([B, E]), T, 0)
+    m = B.shape[1]
+    return Phi, Gamma[:, :m], Gamma[:, m:]
+
+
+def _sampled_disturbance_response(design, sampled_plant, C, omegas):
+    """:func:`disturbance_response` for the plant already sampled (:func:`_zoh_with_disturbance`)."""
+    Phi_x, Gamma_u, Gamma_d = sampled_plant
+    C = np.atleast_2d(np.asarray(C, dtype=float))
     T = design.sample_period
-    n, m, q = A.shape[0], B.shape[1], E.shape[1]
-    block = np.zeros((n + m + q, n + m + q))
-    block[:n, :n] = A * T
-    block[:n, n:] = np.hstack([B, E]) * T
-    sampled = scipy.linalg.expm(block)
-    Phi_x, Gamma_u, Gamma_d = sampled[:n, :n], sampled[:n, n : n + m], sampled[:n, n + m :]
-    p = C.shape[0]
+    p, q = C.shape[0], Gamma_d.shape[1]
     loop = np.block(
         [[Phi_x, Gamma_u @ design.C], [design.Gamma[:, :p] @ C, design.Phi]]
     )
@@ -688,10 +695,10 @@ def delay_factor(roots):
     """``delta I - Lambda``: Lambda real m x m with the given self-conjugate roots as eigenvalues.
 
     Real roots go on the diagonal, a pair a +- bj into the block [[a, b], [-b, a]]. The delta
-    design's Q is this factor times Eq. III.4.13's Q_o: each row of Q gets a fast root (for
-    deadbeat roots, delta = -1/T, the factor is (z/T) I, a pure delay), which keeps [H, K] the
-    size of Q_o's and of 1/T rather than of the product of all roots.
-    (For a complex pair of delay roots this is what a diagonal Q could not do.)
+    designs' Q is such factors times the observer's Q_o (one factor for :func:`digital_place`, two
+    for the arm's :func:`digital_design`): each factor gives every row of Q one fast root (for
+    deadbeat roots, delta = -1/T, the factor is (z/T) I, a pure delay). For a complex pair of
+    delay roots the real block keeps Q real, which a diagonal factor could not.
 
     Parameters
     ----------

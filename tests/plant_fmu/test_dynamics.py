@@ -13,6 +13,8 @@ from plant_fmu.dynamics import (
     STATE_NAMES,
     electrical_torque_angle,
     joint_accelerations,
+    slipping,
+    torque_angle,
     joint_torques,
     make_rk4_stepper,
     make_torque_function,
@@ -219,6 +221,16 @@ def test_electrical_torque_angle():
     assert electrical_torque_angle(4.3) == pytest.approx(math.pi / 4, rel=1e-15)
     assert electrical_torque_angle(-2.15) == pytest.approx(-math.pi / 8, rel=1e-15)
     np.testing.assert_allclose(electrical_torque_angle([0.0, 8.6]), [0.0, math.pi / 2])
+
+
+def test_torque_angle_of_a_lag_and_the_slip_criterion():
+    """Fig. II.2: 45 deg(el) where the linear branch reaches tau_max (4.3 N.m at ktau = 949.2 N.m/rad)."""
+    lag_at_tau_max = 4.3 / 949.2
+    assert torque_angle(lag_at_tau_max) == pytest.approx(math.pi / 4, rel=1e-14)
+    lags = np.linspace(-2.0, 2.0, 9) * lag_at_tau_max  # on the linear branch the angle follows the torque
+    np.testing.assert_allclose(torque_angle(lags), electrical_torque_angle(949.2 * lags), rtol=1e-14)
+    assert not slipping(torque_angle(0.999 * lag_at_tau_max))
+    assert slipping(torque_angle(-1.001 * lag_at_tau_max))
 
 
 # ---------------------------------------------------------------------------------- bad input
