@@ -1,9 +1,9 @@
 """Command line interface ``armcosim`` (also ``python -m cosim``).
 
 Sub-commands: ``design`` (Tables V.1-V.7), ``build`` (the FMUs), ``simulate`` (one co-simulated
-experiment), ``export-c`` (the digital controller as a native C FMU) and ``reproduce`` (all of
-Chapter V). Angles on the command line are in degrees; all
-files are SI. Bad input ends with a one-line message and exit status 2, never a traceback.
+experiment), ``export-c`` (the digital controller as a native C FMU), ``sweep``, ``envelope`` and
+``payload`` (studies on Dask) and ``reproduce`` (all of Chapter V). Angles on the command line are in
+degrees; all files are SI. Bad input ends with a one-line message and exit status 2, never a traceback.
 """
 import argparse
 import json
@@ -217,7 +217,8 @@ def _simulation_problems(arguments):
         problems.append(f"--extrapolation must be 0, 1 or 2; got {arguments.extrapolation}")
     if arguments.sample_period is not None and not arguments.sample_period > 0:
         problems.append(f"--sample-period must be > 0 s; got {arguments.sample_period}")
-    if arguments.controller != "digital" and (arguments.sample_period is not None or arguments.design_method is not None):
+    # (for a controller given by path, closed_loop_description checks this against the FMU itself)
+    if arguments.controller == "continuous" and (arguments.sample_period is not None or arguments.design_method is not None):
         problems.append("--sample-period and --design-method go with --controller digital")
     return problems
 

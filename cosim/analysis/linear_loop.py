@@ -6,8 +6,10 @@ The arm linearised at an equilibrium (``plant_fmu.linearization.linearize``) and
 assembly of the loop matrices. From the loop, :func:`control.step_info` gives the overshoot and
 settling time of the linear model's step response exactly (the thesis' L.M.R. columns of Table V.8),
 with the settling band of :data:`cosim.thesis.metrics.SETTLING_BAND` passed as its threshold.
+
+python-control is imported where it is used: it takes about a second to import (it loads
+matplotlib), and every ``armcosim`` command imports this module.
 """
-import control
 import numpy as np
 
 from plant_fmu.linearization import linearize
@@ -41,6 +43,8 @@ def linear_closed_loop(theta_eq, design, params=TABLE_II_1):
     >>> sorted(np.round(loop.poles().real, 3))[:2]
     [-900.0, -800.0]
     """
+    import control
+
     compensator = getattr(design, "compensator", design)
     A, B, C, D = linearize(theta_eq[0], theta_eq[1], params)
     plant = control.ss(A, B, C, D, inputs=["u1", "u2"], outputs=["y1", "y2"], name="plant")
@@ -81,6 +85,8 @@ def linear_step_info(loop, step, settling_band, duration=30.0, resolution=1e-3):
         ``overshoot_deg`` (the larger of the two joints, ``max(0, peak - target)`` in deg) and
         ``settling_time_s`` (the later of the two joints), as Table V.8's L.M.R. columns.
     """
+    import control
+
     step = np.asarray(step, dtype=float)
     response = control.ss(loop.A, loop.B @ step.reshape(2, 1), loop.C[:2], loop.D[:2] @ step.reshape(2, 1))
     times = np.linspace(0.0, duration, int(round(duration / resolution)) + 1)

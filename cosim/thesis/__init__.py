@@ -6,7 +6,10 @@
 * :mod:`~cosim.thesis.experiments` -- the coupled arm as a system of FMUs, single runs, exports;
 * :mod:`~cosim.thesis.reproduce`, :mod:`~cosim.thesis.report`, :mod:`~cosim.thesis.figures` --
   ``armcosim reproduce`` and what it writes;
-* :mod:`~cosim.thesis.printed` -- the printed tables, shipped as package data.
+* :mod:`~cosim.thesis.printed` -- the printed tables, shipped as package data;
+* :mod:`~cosim.thesis.sweep`, :mod:`~cosim.thesis.studies` -- sweeps on Dask, the envelope and payload
+  studies;
+* :mod:`~cosim.thesis.native` -- the digital controller exported as a native C FMU.
 
 Imports point down: to ``cosim.analysis``, ``cosim.fmi``, ``plant_fmu``, ``controller_fmu``.
 """

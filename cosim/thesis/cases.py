@@ -1,7 +1,7 @@
 """The experiments of Chapter V: the cases of Table V.8 and of Figures V.1-V.20, as data.
 
 Every experiment is a :class:`Case`: a command on a plant FMU (PlanarArm or PlanarArmLinear) coupled
-to PolePlacementController, plus, where a number is compared, the monolithic reference loop.
+to PolePlacementController (or, for the digital study, DigitalPolePlacementController), plus, where a number is compared, the monolithic reference loop.
 """
 import math
 from dataclasses import dataclass

@@ -19,6 +19,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from controller_fmu import THESIS_OBSERVER_POLES, THESIS_POLES, manipulator_design
+from controller_fmu.digital import METHODS
 from cosim.analysis.coupling import CouplingSetting, stability_limit
 from cosim.errors import InputError
 from cosim.fmi.container import write_container_fmu
@@ -41,6 +42,11 @@ __all__ = [
     "build_closed_loop_exports",
     "CLOSED_LOOP_OUTPUTS",
     "CLOSED_LOOP_INPUT_START",
+    "DESIGN_METHODS",
+    "controller_kind",
+    "sample_period_of",
+    "plant_offers_extrapolation",
+    "simulate_case",
 ]
 
 #: Communication step of the default coupling [s]. The quadratic scheme is stable up to 0.60 ms on
@@ -50,8 +56,8 @@ DEFAULT_COMM_STEP = 5e-4
 DEFAULT_EXTRAPOLATION_ORDER = 2
 #: The coupling of a sampled controller: every input held (plain FMI), nothing extrapolated.
 HELD = CouplingSetting(0, 0, 0)
-#: DigitalPolePlacementController's design_method values, in order (0, 1, 2).
-DESIGN_METHODS = ("delta", "zoh", "tustin")
+#: DigitalPolePlacementController's design_method values, in order (0, 1, 2): digital_design's methods.
+DESIGN_METHODS = METHODS
 #: Fixed communication step of ClosedLoop.fmu and ClosedLoop.ssp [s].
 CLOSED_LOOP_STEP = 2.5e-4
 #: Fraction of the predicted stability limit above which a communication step is refused.
@@ -314,11 +320,13 @@ def simulate_case(case, fmu_dir, writer=None):
     if case.payload:
         plant_values["payload"] = case.payload
     if case.controller == "digital":
+        controller = fmu_dir / "DigitalPolePlacementController.fmu"
         system = closed_loop_description(
-            plant, fmu_dir / "DigitalPolePlacementController.fmu", theta0, poles=case.poles,
+            plant, controller, theta0, poles=case.poles,
             sample_period=case.sample_period, design_method=case.design_method, plant_start_values=plant_values,
         )
-        comm_step = case.comm_step or case.sample_period
+        # no sample period given: the FMU's own default
+        comm_step = case.comm_step or case.sample_period or sample_period_of(controller)
         initial_step = None  # the controller only reacts at its sample instants
     else:
         system = closed_loop_description(

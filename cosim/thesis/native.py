@@ -12,13 +12,14 @@ from pathlib import Path
 import numpy as np
 
 from controller_fmu import THESIS_OBSERVER_POLES, THESIS_POLES, digital_design
+from controller_fmu.digital import METHODS
 from cosim.fmi.native_fmu import DEFAULT_MODEL_IDENTIFIER, ReadOnlyValue, write_discrete_controller_fmu
 
 __all__ = ["export_c_controller"]
 
 
 def _information(design, poles, observer_poles):
-    info = {"design_method_code": ReadOnlyValue(float(("delta", "zoh", "tustin").index(design.method)), None,
+    info = {"design_method_code": ReadOnlyValue(float(METHODS.index(design.method)), None,
                                                 "the design: 0 delta redesign, 1 ZOH emulation, 2 Tustin emulation")}
     for k, pole in enumerate(np.asarray(poles, dtype=complex), start=1):
         info[f"p{k}_re"] = ReadOnlyValue(float(pole.real), "1/s", f"closed-loop pole p_d{k} of the design, real part")

@@ -1,7 +1,7 @@
 """``armcosim reproduce``: all of Chapter V, linear and nonlinear, with our FMUs and master.
 
 Every experiment (:mod:`cosim.thesis.cases`) is a command on a plant FMU coupled to
-PolePlacementController by :mod:`cosim.fmi.master`, plus, where a number is compared, the
+PolePlacementController (or DigitalPolePlacementController) by :mod:`cosim.fmi.master`, plus, where a number is compared, the
 monolithic reference loop of :mod:`cosim.analysis.reference`. The cases run in parallel processes
 through Dask (each process has its own pythonfmu interpreter state); each writes its CSV as it goes
 (``runs/<case>.csv.partial``, renamed when complete), and a rerun loads the completed ones instead of
@@ -17,6 +17,7 @@ import numpy as np
 from dask.diagnostics import ProgressBar
 
 from controller_fmu import digital_design, manipulator_design
+from controller_fmu.digital import METHODS
 from cosim.analysis.coupling import CouplingSetting
 from cosim.analysis.reference import simulate_reference
 from cosim.analysis.sampled_loop import sampled_loop_radius
@@ -126,7 +127,7 @@ def coupling_study(scheme, fmu_dir):
 
 #: The digital study: sample periods [s], methods, and the cases (plant, step [deg]) at theta20 = 0.
 DIGITAL_PERIODS = (1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2)
-DIGITAL_METHODS = ("delta", "zoh", "tustin")
+DIGITAL_METHODS = METHODS
 DIGITAL_CASES = (("linear", 10.0), ("nonlinear", 10.0), ("linear", 50.0), ("nonlinear", 50.0))
 DIGITAL_STOP = 5.0
 #: A run that ends further than this from its command counts as not settled (unstable) [deg].

@@ -26,8 +26,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Tuple
 
-import numpy as np
-
 from controller_fmu import THESIS_POLES
 from cosim.errors import CoSimulationError, InputError
 
@@ -199,10 +197,7 @@ def sweep_row(case, fmu_dir, stop_time=STOP_TIME):
         try:
             runs[thesis_case.plant] = simulate_case(thesis_case, fmu_dir)
         except (CoSimulationError, InputError) as error:  # diverged, or an FMU refused its inputs
-            row.update({name: math.nan for name in RESULT_COLUMNS})
-            row.update({"slip": "-", "stable": "N",
-                        "reason": f"{thesis_case.plant} arm: {str(error).splitlines()[0]}"})
-            return row
+            return _failed_row(case, f"{thesis_case.plant} arm: {str(error).splitlines()[0]}")
     linear, nonlinear = runs["linear"], runs["nonlinear"]
     start = (math.radians(case.theta1), math.radians(case.theta2))
     target = (start[0] + math.radians(case.step1), start[1] + math.radians(case.step2))
@@ -212,6 +207,12 @@ def sweep_row(case, fmu_dir, stop_time=STOP_TIME):
     row["stable"] = "Y" if stable else "N"
     row["reason"] = "" if stable else f"ends {final:.3g} deg from its command at t = {stop_time:g} s"
     return row
+
+
+def _failed_row(case, reason):
+    """The row of a case that did not run to the end: no numbers, ``stable`` N and the reason."""
+    return {"key": case.key(), **_plain(dataclasses.asdict(case)), **{name: math.nan for name in RESULT_COLUMNS},
+            "slip": "-", "stable": "N", "reason": reason}
 
 
 def _columns(cases, swept):
@@ -227,6 +228,17 @@ def _csv_row(row, columns):
     if "poles" in columns:
         values["poles"] = ";".join(f"{complex(*p)}" for p in row["poles"])
     return [values.get(name, "") for name in columns]
+
+
+def _write_csv(path, columns, rows):
+    """``sweep.csv`` anew (through a partial file, so that a reader never sees half of it)."""
+    partial = path.with_suffix(".csv.partial")
+    with open(partial, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(columns)
+        for row in rows:
+            writer.writerow(_csv_row(row, columns))
+    partial.replace(path)
 
 
 def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, progress=True, stop_time=STOP_TIME):
@@ -275,19 +287,17 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
             futures = [client.submit(sweep_row, case, str(fmu_dir), stop_time, key=f"sweep-{case.key()}", pure=False)
                        for case in missing]
             by_future = dict(zip(futures, missing))
-            fresh = not csv_path.exists() or csv_path.stat().st_size == 0
-            with open(csv_path, "a", newline="") as handle:  # rows as they finish; rewritten in order at the end
+            # the rows done so far under this sweep's columns (a widened grid may add columns), then
+            # each row as it finishes; rewritten in grid order at the end
+            _write_csv(csv_path, columns, [done[case.key()] for case in cases if case.key() in done])
+            with open(csv_path, "a", newline="") as handle:
                 writer = csv.writer(handle)
-                if fresh:
-                    writer.writerow(columns)
                 for count, future in enumerate(as_completed(futures), start=1):
                     case = by_future[future]
                     try:
                         row = future.result()
                     except Exception as error:  # noqa: BLE001 - a lost worker or a bug: recorded, the sweep goes on
-                        row = {"key": case.key(), **_plain(dataclasses.asdict(case)),
-                               **{name: math.nan for name in RESULT_COLUMNS},
-                               "slip": "-", "stable": "N", "reason": f"{type(error).__name__}: {error}"}
+                        row = _failed_row(case, f"{type(error).__name__}: {error}")
                     (out_dir / "cases" / f"{case.key()}.json.partial").write_text(json.dumps(row))
                     (out_dir / "cases" / f"{case.key()}.json.partial").replace(out_dir / "cases" / f"{case.key()}.json")
                     done[case.key()] = row
@@ -302,12 +312,7 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
         if progress:
             print(file=sys.stderr)
     rows = [done[case.key()] for case in cases]
-    with open(csv_path.with_suffix(".csv.partial"), "w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(columns)
-        for row in rows:
-            writer.writerow(_csv_row(row, columns))
-    csv_path.with_suffix(".csv.partial").replace(csv_path)
+    _write_csv(csv_path, columns, rows)
     return rows
 
 
@@ -318,7 +323,3 @@ def _progress(count, total, resumed, started):
     print(f"\r[{'#' * filled}{' ' * (width - filled)}] {count}/{total} cases"
           f"{f' (+{resumed} resumed)' if resumed else ''}, {rate:.1f} per minute", end="", file=sys.stderr, flush=True)
 
-
-def rows_array(rows, field):
-    """A float column of rows (NaN where failed)."""
-    return np.array([float(row[field]) if row[field] not in ("", None) else math.nan for row in rows])

@@ -2,6 +2,8 @@
 (against the exact sampled loop), with the nonlinear arm (against the continuous thesis design), with
 a third-party plant, in Ecos and libcosim through an SSP, and in another tool's container."""
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -107,3 +109,26 @@ def test_in_another_tools_container_with_default_parameters(fmu_paths, tmp_path)
     ours = simulate_closed_loop(system, StepCommand((0.0, 0.0), (STEP, STEP)), 6.0, comm_step=T, output_interval=T,
                                 commands_at="start")
     assert deviation_deg(result, ours) < 1e-9
+
+
+@pytest.mark.parametrize("by_path", [False, True])
+def test_the_cli_takes_a_sample_period_for_the_digital_controller_by_name_or_path(fmu_paths, tmp_path, by_path):
+    controller = str(fmu_paths["DigitalPolePlacementController"]) if by_path else "digital"
+    completed = subprocess.run(
+        [sys.executable, "-m", "cosim", "simulate", "--controller", controller, "--sample-period", "0.002",
+         "--step", "10", "--stop-time", "0.1", "--out", str(tmp_path / "run.csv"),
+         "--fmu-dir", str(fmu_paths["PlanarArm"].parent)],
+        capture_output=True, text=True, check=False)
+    assert completed.returncode == 0, completed.stderr
+    assert "sampled every 0.002 s" in completed.stdout
+    assert np.genfromtxt(tmp_path / "run.csv", delimiter=",", names=True)["time"][-1] == pytest.approx(0.1)
+
+
+def test_the_cli_refuses_a_sample_period_for_the_continuous_controller(fmu_paths):
+    completed = subprocess.run(
+        [sys.executable, "-m", "cosim", "simulate", "--sample-period", "0.002", "--step", "10",
+         "--fmu-dir", str(fmu_paths["PlanarArm"].parent)],
+        capture_output=True, text=True, check=False)
+    assert completed.returncode == 2
+    assert "--sample-period and --design-method go with --controller digital" in completed.stderr
+    assert len(completed.stderr.strip().splitlines()) == 1

@@ -55,6 +55,16 @@ def test_a_row_equals_the_single_case_cosimulation(fmu_paths):
     assert row["stable"] == "Y"
 
 
+def test_a_digital_case_without_a_sample_period_runs_at_the_fmus_default(fmu_paths):
+    """sweep_cases(controller=("digital",)) leaves T unset: the case runs at the FMU's 1 ms, as T = 1 ms does."""
+    fmu_dir = fmu_paths["PlanarArm"].parent
+    default = sweep_row(sweep_cases(controller=("digital",))[0], fmu_dir, STOP)
+    explicit = sweep_row(sweep_cases(controller=("digital",), sample_period=(1e-3,))[0], fmu_dir, STOP)
+    assert default["stable"] == "Y", default["reason"]
+    assert {name: default[name] for name in ("lin_po", "nl_po", "max_err", "slip")} == \
+        {name: explicit[name] for name in ("lin_po", "nl_po", "max_err", "slip")}
+
+
 def test_a_rerun_resumes_and_a_widened_grid_adds_only_what_is_missing(fmu_paths, tmp_path):
     fmu_dir = fmu_paths["PlanarArm"].parent
     first = sweep_cases(theta2=(0.0, 90.0))
