@@ -67,6 +67,13 @@ def gain_variables():
     ]
 
 
+def write_gains(val, vr, G):
+    """Set g11..g22 (:func:`gain_variables`) to the design's G."""
+    for i in range(2):
+        for j in range(2):
+            val[vr[f"g{i + 1}{j + 1}"]] = float(G[i, j])
+
+
 def pole_problems(p):
     """Problems of the pole parameters, each naming its FMU variables."""
     problems = []

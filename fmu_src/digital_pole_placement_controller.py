@@ -13,8 +13,9 @@ inputs set at its start) and updates its output at the end of the period; nothin
 so a plain FMI master that holds its inputs couples it exactly: with a plant that holds u, the loop
 is the sampled-data loop the design was made for. The communication step must be T or T/k, and a
 step must not cross a sample instant; anything else is refused with a logged message (pythonfmu can
-only end the instance with fmi2Fatal then). The same semantics, bit for bit in the arithmetic, as the
-native DigitalPolePlacementControllerC.fmu (``armcosim export-c``).
+only end the instance with fmi2Fatal then). The same semantics as the native
+DigitalPolePlacementControllerC.fmu (``armcosim export-c``), whose outputs agree with these to 1e-12
+relative (the two sum in different orders; the native FMU can return fmi2Error).
 """
 import math
 from operator import mul
@@ -104,10 +105,7 @@ class DigitalPolePlacementController(fmi.CosimSlave):
         self._C = tuple(tuple(float(x) for x in row) for row in design.C)
         self._S0 = tuple(tuple(float(x) for x in row) for row in design.initial_state_map)
         self._eq = (float(p["theta1_eq"]), float(p["theta2_eq"]))
-        val, vr = self._val, self._vr
-        for i in range(2):
-            for j in range(2):
-                val[vr[f"g{i + 1}{j + 1}"]] = float(design.G[i, j])
+        common.write_gains(self._val, self._vr, design.G)
 
     def _deviations(self):
         val = self._val
@@ -151,7 +149,7 @@ class DigitalPolePlacementController(fmi.CosimSlave):
             self._e = self._deviations()  # sample e at the period's start
         if abs(end - t_next) <= end_tolerance:
             s, e = self._s, self._e
-            # s_(k+1) = s_k + T (A s_k + B e_k), in the native FMU's order of summation
+            # s_(k+1) = s_k + T (A s_k + B e_k)
             new = [x + T * (sum(map(mul, row_a, s)) + sum(map(mul, row_b, e)))
                    for x, row_a, row_b in zip(s, self._A, self._B)]
             if not all(math.isfinite(x) for x in new):
@@ -160,7 +158,6 @@ class DigitalPolePlacementController(fmi.CosimSlave):
             self._s = new
             self._e = None
             self._period += 1
-        self._stale = True
 
     def hidden_state(self):
         return {"s": list(self._s), "e": None if self._e is None else list(self._e), "period": self._period}

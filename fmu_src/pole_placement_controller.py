@@ -129,10 +129,7 @@ class PolePlacementController(fmi.CosimSlave):
         self._rows.clear()
         self.design = design
         val, vr = self._val, self._vr
-        G = design.G
-        for i in range(2):
-            for j in range(2):
-                val[vr[f"g{i + 1}{j + 1}"]] = float(G[i, j])
+        common.write_gains(val, vr, design.G)
         for k, s in enumerate(design.sigma):
             val[vr[f"sigma{k}"]] = float(s)
         for k, q in enumerate(design.q):

@@ -9,8 +9,9 @@
 * :mod:`~cosim.fmi.engines` -- the SSP archive run in Ecos or libcosim behind one runner interface;
 * :mod:`~cosim.fmi.results` -- results as numpy structured arrays, CSV with SI units;
 * :mod:`~cosim.fmi.build` -- building this project's pythonfmu FMUs;
-* :mod:`~cosim.fmi.archive` -- reproducible zip archives.
+* :mod:`~cosim.fmi.archive` -- reproducible zip archives;
+* :mod:`~cosim.fmi.native_fmu` -- a discrete-time controller written as a native C FMU.
 
-Imports point down only: to ``plant_fmu``, ``controller_fmu`` and ``cosim.errors``, never to
+Imports point down only: to ``plant_fmu``, ``controller_fmu``, ``fmu_src`` and ``cosim.errors``, never to
 ``cosim.analysis``, ``cosim.thesis`` or ``cosim.cli``.
 """

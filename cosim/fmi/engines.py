@@ -38,6 +38,7 @@ import numpy as np
 
 from cosim.errors import CoSimulationError, ExportError, InputError
 
+from .archive import write_zip
 from .ssp import add_start_values, external_inputs, parameter_set_names, read_ssd
 from .system import field_names, split_address
 
@@ -97,7 +98,7 @@ def _prepare(path, start_values, parameter_set, scratch):
 
 def _result(rows, names, engine, steps, every, initial_row=True):
     if len(rows) != int(initial_row) + math.ceil(steps / every):
-        raise CoSimulationError(f"{engine} stopped early: {len(rows) - 1} of {math.ceil(steps / every)} samples recorded")
+        raise CoSimulationError(f"{engine} stopped early: {len(rows) - int(initial_row)} of {math.ceil(steps / every)} samples recorded")
     dtype = [("time", np.float64)] + [(name, np.float64) for name in names]
     result = np.array(rows, dtype=dtype)
     for name in names:
@@ -282,10 +283,7 @@ def run_ssp_in_libcosim(
     with tempfile.TemporaryDirectory(prefix="armcosim_libcosim_") as scratch:
         source, _ = _prepare(path, start_values, parameter_set, scratch)
         if source.is_dir():  # libcosim reads archives: zip the merged copy back
-            archive = Path(scratch) / "system.ssp"
-            shutil.make_archive(str(archive.with_suffix("")), "zip", source)
-            archive.with_suffix(".zip").rename(archive)
-            source = archive
+            source = write_zip(source, Path(scratch) / "system.ssp")
         try:
             execution = CosimExecution.from_ssp_file(str(source), step_size=nanoseconds)
         except AssertionError as error:  # libcosimpy asserts on a null execution
