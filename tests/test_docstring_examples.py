@@ -18,14 +18,20 @@ MODULES = [
     "plant_fmu.dynamics",
     "plant_fmu.linearization",
     "plant_fmu.kinematics",
+    "plant_fmu.accuracy",
+    "plant_fmu",
     "cosim.errors",
     "cosim.fmi.system",
     "cosim.fmi.master",
+    "cosim.fmi.native_fmu",
     "cosim.analysis.coupling",
     "cosim.analysis.reference",
+    "cosim.analysis.linear_loop",
+    "cosim.analysis.sampled_loop",
     "cosim.thesis.printed",
     "cosim.thesis.signals",
     "cosim.thesis.metrics",
+    "cosim.thesis.sweep",
 ]
 
 
@@ -33,4 +39,4 @@ MODULES = [
 def test_docstring_examples(name):
     module = importlib.import_module(name)
     failures, tried = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
-    assert failures == 0
+    assert tried and failures == 0

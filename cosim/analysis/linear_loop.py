@@ -40,7 +40,7 @@ def linear_closed_loop(theta_eq, design, params=TABLE_II_1):
     --------
     >>> from controller_fmu import manipulator_design
     >>> loop = linear_closed_loop((0.0, 0.0), manipulator_design(0.0))
-    >>> sorted(np.round(loop.poles().real, 3))[:2]
+    >>> sorted(np.round(loop.poles().real, 3).tolist())[:2]
     [-900.0, -800.0]
     """
     import control

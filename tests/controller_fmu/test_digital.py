@@ -263,7 +263,7 @@ def test_Q_is_two_delay_factors_times_the_thesis_observer_Q():
     assert _characteristic_ratio(complex_pair, *_arm(0.0)) < 1e-8
 
 
-def test_compensator_solves_theorem_III_2_1_for_any_M():
+def test_compensator_with_the_fitted_M_solves_theorem_III_2_1():
     """H R + K P = Q F (Theorem III.2.1, in delta) holds for the fitted M: [M P~, -M R~] adds zero."""
     compensator = digital_design(0.5, 2e-3).compensator
     left = pm.add(pm.multiply(compensator.H, compensator.R), pm.multiply(compensator.K, compensator.P))
@@ -615,7 +615,8 @@ def test_digital_place_validation():
 
 @pytest.mark.parametrize("method", ["zoh", "tustin", "delta"])
 def test_difference_equation_is_the_sampled_compensator_with_one_sample_delay(method):
-    """u from the DigitalDesign equals the recursion of the brief run on python-control's matrices."""
+    """u from the DigitalDesign equals the sampled compensator's recursion with one sample of delay, run
+    here on python-control's matrices (emulation) or on the delta compensator's realisation."""
     T = 1e-3
     design = digital_design(0.0, T, method=method)
     if method == "delta":  # the delta compensator in z form
@@ -651,9 +652,6 @@ def test_emulation_discrete_poles_and_type():
         np.exp(np.concatenate([continuous.poles, continuous.observer_poles]) * T),
         rtol=1e-15,
     )
-
-
-# --- the module's examples (tests/test_docstring_examples.py lists the other modules) ---------
 
 
 # --- the numbers behind the assertions --------------------------------------------------------

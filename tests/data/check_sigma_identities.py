@@ -44,7 +44,8 @@ import os
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TABLES = os.path.join(HERE, "thesis_tables.json")
+# the printed tables are package data of cosim.thesis (this script stays plain Python: no import of it)
+TABLES = os.path.join(HERE, os.pardir, os.pardir, "cosim", "thesis", "data", "thesis_tables.json")
 
 # Each identity: (name, lhs sigma index, [(coefficient, sigma index), ...]) with the coefficient a
 # function of q; "lhs = sum coefficient * sigma". Indices are sigma numbers.

@@ -26,7 +26,8 @@ def _expect_failure(call, instance, *names):
 
 
 @pytest.mark.parametrize("fmu, name", [("PlanarArm", "u1"), ("PlanarArmLinear", "u2"),
-                                       ("PolePlacementController", "y2"), ("PolePlacementController", "v1")])
+                                       ("PolePlacementController", "y2"), ("PolePlacementController", "v1"),
+                                       ("DigitalPolePlacementController", "y1")])
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
 def test_non_finite_input(new_instance, fmu, name, value):
     instance = new_instance(fmu).initialize()
@@ -38,6 +39,16 @@ def test_non_finite_input(new_instance, fmu, name, value):
 def test_non_positive_step(new_instance, fmu, h):
     instance = new_instance(fmu).initialize()
     _expect_failure(lambda: instance.step(0.0, h), instance, "communicationStepSize")
+
+
+def test_digital_controller_refuses_steps_off_its_sample_grid(new_instance):
+    """sample_period 1 ms (the default): a step of 0.3 ms is not T/k; 0.5 ms then 1 ms crosses t = 1 ms."""
+    controller = new_instance("DigitalPolePlacementController").initialize()
+    _expect_failure(lambda: controller.step(0.0, 3e-4), controller, "communicationStepSize 0.0003 s does not fit",
+                    "sample_period 0.001 s")
+    controller = new_instance("DigitalPolePlacementController").initialize()
+    controller.step(0.0, 5e-4)
+    _expect_failure(lambda: controller.step(5e-4, 1e-3), controller, "crosses the sample instant 0.001 s")
 
 
 def test_step_must_continue_from_the_last_communication_point(new_instance):

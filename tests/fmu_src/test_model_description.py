@@ -6,7 +6,7 @@ import sys
 import pytest
 from fmpy.validation import validate_fmu
 
-NAMES = ("PlanarArm", "PlanarArmLinear", "PolePlacementController")
+NAMES = ("PlanarArm", "PlanarArmLinear", "PolePlacementController", "DigitalPolePlacementController")
 
 PLANT_INPUTS = ["u1", "u2"]
 PLANT_OUTPUTS = ["theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "dtheta_e1", "dtheta_e2", "x_tip", "y_tip",

@@ -27,9 +27,11 @@ from plant_fmu.kinematics import forward_kinematics
 from plant_fmu.linearization import linearize
 from plant_fmu.parameters import PARAMETER_INFO, TABLE_II_1, ArmParameters
 
+from .test_dynamics import RNG_SEED, _random_states
+from .test_linearization import complex_step_jacobians
+
 PAYLOADS = (0.0, 0.5, 2.0)  # kg
 THETA2S = (0.0, 0.57, math.pi / 2, 2.356, -0.785, math.pi, -3.0)  # rad
-RNG_SEED = 1991
 
 
 # ------------------------------------------------------------------ the independent derivation
@@ -76,15 +78,6 @@ def lagrange_accelerations(x, p, eps=1e-6):
     coriolis = np.einsum("ijk,j,k->i", gamma, qd, qd)
     tau = p.ktau * (np.asarray(x[4:6], float) - q)  # Fig. II.1, linear stepper
     return np.linalg.solve(independent_mass_matrix(q, p), tau - p.kf * qd - coriolis)
-
-
-def _random_states(n, seed):
-    rng = np.random.default_rng(seed)
-    states = np.empty((n, 6))
-    states[:, 0:2] = rng.uniform(-math.pi, math.pi, (n, 2))
-    states[:, 2:4] = rng.uniform(-3.0, 3.0, (n, 2))
-    states[:, 4:6] = states[:, 0:2] + rng.uniform(-0.01, 0.01, (n, 2))
-    return states
 
 
 # ------------------------------------------------------------------------------ (1) mass matrix
@@ -135,9 +128,7 @@ def test_rk4_stepper_with_payload_agrees_with_solve_ivp():
 def test_linearization_with_payload_is_the_jacobian(theta2):
     p = TABLE_II_1.replace(payload=1.5)
     x_eq = np.array([0.2, theta2, 0.0, 0.0, 0.2, theta2])
-    h = 1e-30
-    jac_x = np.column_stack([state_derivative(x_eq + 1j * h * e, [0.0, 0.0], p).imag / h for e in np.eye(6)])
-    jac_u = np.column_stack([state_derivative(x_eq, 1j * h * e, p).imag / h for e in np.eye(2)])
+    jac_x, jac_u = complex_step_jacobians(x_eq, np.zeros(2), p)
     A, B, _, _ = linearize(0.2, theta2, p)
     np.testing.assert_allclose(A, jac_x, rtol=1e-13, atol=1e-10)
     np.testing.assert_allclose(B, jac_u, rtol=1e-15)
@@ -182,8 +173,12 @@ def test_table_ii_1_spring_modes_with_two_kilograms():
     # the tip add 2 * 0.84^2 = 1.41 kg.m^2 to joint 1's 1.87 (k2 + 2 k1): the slow mode, mostly the
     # whole arm swinging about joint 1, falls to 15.76 rad/s (sqrt(1.87 / 3.28) * 21.39 = 16.2).
     np.testing.assert_allclose(_spring_mode_frequencies(0.0, TABLE_II_1), [21.39, 111.12], rtol=1e-3)
-    omega = _spring_mode_frequencies(0.0, TABLE_II_1.replace(payload=2.0))
+    p = TABLE_II_1.replace(payload=2.0)
+    omega = _spring_mode_frequencies(0.0, p)
     np.testing.assert_allclose(omega, [15.76, 99.90], rtol=1e-3)
+    # the same from the independent mass matrix: omega^2 the eigenvalues of ktau M^-1 (drives held)
+    independent = np.sqrt(np.sort(np.linalg.eigvals(p.ktau * np.linalg.inv(independent_mass_matrix(np.zeros(2), p))).real))
+    np.testing.assert_allclose(omega, independent, rtol=1e-10)
 
 
 # ------------------------------------------------------------------------ (4) the parameter

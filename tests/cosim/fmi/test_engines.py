@@ -51,6 +51,14 @@ def test_ecos_is_strict_jacobi_whatever_the_connection_order(tiny_fmus, tmp_path
     assert max_difference(run_master(tiny_system(tiny_fmus, "controller_first")), plant_first) <= EXACT
 
 
+def test_libcosim_is_strict_jacobi_as_the_master(tiny_fmus, tmp_path):
+    """libcosim on the tiny loop: the master's values at every step it records (it has no t = 0 row)."""
+    pytest.importorskip("libcosimpy")
+    result = run_engine("libcosim", tiny_system(tiny_fmus), tmp_path / "l.ssp")
+    assert len(result) == round(STOP / H)
+    assert max_difference(run_master(tiny_system(tiny_fmus)), result, ("y", "u")) <= EXACT
+
+
 @needs_ecos
 def test_container_and_ecos_agree_on_what_they_record(tiny_fmus, tmp_path):
     system = tiny_system(tiny_fmus)

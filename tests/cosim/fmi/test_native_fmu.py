@@ -684,13 +684,6 @@ def test_builder_reports_every_problem(tmp_path):
     assert not (tmp_path / "x.fmu").exists()
 
 
-def test_docstring_examples():
-    import doctest
-
-    failures, tried = doctest.testmod(native_fmu, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
-    assert tried and failures == 0
-
-
 def test_missing_compiler_is_a_clear_error(tmp_path):
     A, B, C, S0 = DESIGN
     with pytest.raises(CompilerNotFoundError, match="no-such-cc.*was not found"):

@@ -17,18 +17,10 @@ from cosim.fmi.ssp import write_ssp
 from cosim.thesis.experiments import CouplingError, closed_loop_description, simulate_closed_loop
 from cosim.thesis.signals import RampCommand, StepCommand
 
-from .test_other_tools import fmucontainer
+from .test_other_tools import deviation_deg, fmucontainer
 
 T = 1e-3
 STEP = math.radians(10.0)
-
-
-def deviation_deg(result, reference, joints=("theta1", "theta2")):
-    """Largest |difference| [deg] at the result's times (the reference interpolated)."""
-    return math.degrees(max(
-        float(np.max(np.abs(result[joint] - np.interp(result["time"], reference["time"], reference[joint]))))
-        for joint in joints
-    ))
 
 
 def digital_run(fmu_paths, plant, theta0, command, stop, comm_step=T, **options):

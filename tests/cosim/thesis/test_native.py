@@ -15,6 +15,8 @@ from cosim.fmi.ssp import write_ssp
 from cosim.thesis.experiments import closed_loop_description, controller_kind, simulate_closed_loop
 from cosim.thesis.signals import StepCommand
 
+from .test_other_tools import deviation_deg
+
 T = 1e-3
 THETA_EQ = (0.0, math.radians(30.0))
 STEP = math.radians(10.0)
@@ -95,10 +97,6 @@ def test_outputs_equal_the_python_fmus(fmu_paths, c_controller, substeps):
     np.testing.assert_allclose(native, python, rtol=1e-12, atol=1e-12 * np.max(np.abs(python)))
 
 
-def _deviation_deg(a, b):
-    return math.degrees(max(float(np.max(np.abs(a[j] - np.interp(a["time"], b["time"], b[j])))) for j in ("theta1", "theta2")))
-
-
 @pytest.fixture(scope="module")
 def loop(fmu_paths, c_controller):
     system = closed_loop_description(fmu_paths["PlanarArm"], c_controller, THETA_EQ)
@@ -113,7 +111,7 @@ def test_in_our_master_it_is_the_python_twins_loop(fmu_paths, loop):
                                    sample_period=T)
     python = simulate_closed_loop(twin, StepCommand(THETA_EQ, (STEP, STEP)), 2.0, comm_step=T, output_interval=1e-2,
                                   commands_at="start")
-    assert _deviation_deg(ours, python) < 1e-9
+    assert deviation_deg(ours, python) < 1e-9
 
 
 def test_the_cli_runs_any_controller_fmu(fmu_paths, c_controller, loop, tmp_path):
@@ -126,7 +124,7 @@ def test_the_cli_runs_any_controller_fmu(fmu_paths, c_controller, loop, tmp_path
     assert "sampled every 0.001 s" in completed.stdout
     result = np.genfromtxt(out, delimiter=",", names=True)
     assert result["time"][-1] == pytest.approx(1.0)
-    assert _deviation_deg(result, loop[1]) < 1e-9  # the loop of our master, a constant command
+    assert deviation_deg(result, loop[1]) < 1e-9  # the loop of our master, a constant command
 
 
 def test_in_fmpys_container(loop, tmp_path):
@@ -135,7 +133,7 @@ def test_in_fmpys_container(loop, tmp_path):
                                input_start_from={"controller.y1": "plant.theta1_0", "controller.y2": "plant.theta2_0"})
     result = simulate_fmu(str(path), start_values={"v1": THETA_EQ[0] + STEP, "v2": THETA_EQ[1] + STEP}, stop_time=2.0,
                           output_interval=1e-2)
-    assert _deviation_deg(result, ours) < 1e-9
+    assert deviation_deg(result, ours) < 1e-9
 
 
 @pytest.mark.parametrize("engine", ["ecos", "libcosim"])
@@ -145,4 +143,4 @@ def test_in_the_ssp_engines(loop, tmp_path, engine):
     path = write_ssp(system, tmp_path / "native.ssp")
     result = run_ssp(path, engine, T, 2.0, ["plant.theta1", "plant.theta2"],
                      start_values={"v1": THETA_EQ[0] + STEP, "v2": THETA_EQ[1] + STEP}, output_interval=1e-2)
-    assert _deviation_deg(result, ours) < 1e-9
+    assert deviation_deg(result, ours) < 1e-9

@@ -49,6 +49,7 @@ def reference():
 
 
 def deviation_deg(result, reference):
+    """Largest |theta difference| [deg] at the result's times (the reference interpolated)."""
     return math.degrees(max(
         float(np.max(np.abs(result[joint] - np.interp(result["time"], reference["time"], reference[joint]))))
         for joint in ("theta1", "theta2")

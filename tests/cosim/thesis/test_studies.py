@@ -49,4 +49,4 @@ def test_the_payload_report(fmu_paths, tmp_path):
     assert by_payload[0.0]["stable"] == "Y"
     assert by_payload[3.0]["stable"] == "N"  # beyond the 1.83 kg at which the linearised loop turns unstable
     report = (tmp_path / "payload.md").read_text()
-    assert "| 0 | 1.83 |" in report
+    assert f"| 0 | {unstable_payload(0.0):.2f} |" in report  # the mass checked against the hand-built loop above
