@@ -104,12 +104,15 @@ class ArmSlave(fmi.CosimSlave):
     DEFAULT_EXPERIMENT = (0.0, 6.0, 2.5e-4)
     LAZY_OUTPUTS = ("x_tip", "y_tip")  # forward_kinematics costs ~2 us; computed only when read
 
+    @classmethod
+    def prepare_class(cls):
+        vr = cls._vr
+        cls._vr_u = (vr["u1"], vr["u2"])
+        cls._vr_out = tuple(vr[n] for n in ("theta1", "theta2", "omega1", "omega2", "tau1", "tau2",
+                                            "dtheta_e1", "dtheta_e2", "slip"))
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        vr = self._vr
-        self._vr_u = (vr["u1"], vr["u2"])
-        self._vr_out = tuple(vr[n] for n in ("theta1", "theta2", "omega1", "omega2", "tau1", "tau2",
-                                             "dtheta_e1", "dtheta_e2", "slip"))
         self._history = fmi.InputHistory(2, 0)
         self._params = None
 

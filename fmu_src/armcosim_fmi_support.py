@@ -34,6 +34,7 @@ import json
 import math
 import sys
 import uuid
+from abc import ABCMeta
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
@@ -41,8 +42,7 @@ from xml.etree.ElementTree import Element, SubElement, tostring
 
 from pythonfmu import Fmi2Slave
 from pythonfmu import __version__ as pythonfmu_version
-from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
-from pythonfmu.variables import Boolean, Integer, Real
+from pythonfmu.enums import Fmi2Status
 
 from controller_fmu.discretization import extrapolation_coefficients
 
@@ -357,7 +357,37 @@ class StepMapCache:
         return found
 
 
-class CosimSlave(Fmi2Slave):
+class _SlaveClass(ABCMeta):
+    """The metaclass of the slaves: a slave class is created once per process.
+
+    pythonfmu 0.7.0 imports the slave script once, then on every fmi2Instantiate compiles and runs
+    the script's text again (its ``findClass``: the module's globals, a fresh locals dict), and takes
+    the class from the imported module anyway. It keeps a reference to every class that run defines
+    (a list of its ``__mro__`` it never releases) and releases the module's globals once more than
+    it owns them. Each instantiation thus left a new, unused copy of the class behind, with its
+    methods, their byte code and the class body's tables (20-50 kB). When the class statement runs
+    again in such a rerun, this metaclass returns the class the module already has (nothing new is
+    created, nothing is kept) and gives the module's globals back the reference pythonfmu takes.
+    An import or ``importlib.reload`` (globals and locals the same dict) creates the class as usual.
+    """
+
+    def __new__(mcls, name, bases, namespace, **kwargs):
+        frame = sys._getframe(1)  # the module-level code running the class statement
+        if frame.f_code.co_name == "<module>" and frame.f_locals is not frame.f_globals:
+            module = sys.modules.get(frame.f_globals.get("__name__"))
+            existing = getattr(module, name, None)
+            if isinstance(existing, mcls) and vars(module) is frame.f_globals:
+                cell = namespace.get("__classcell__")  # zero-argument super() in the discarded body
+                if cell is not None:
+                    cell.cell_contents = existing
+                if not frame.f_locals.get("__armcosim_rerun__"):  # once per rerun of the script
+                    frame.f_locals["__armcosim_rerun__"] = True
+                    ctypes.pythonapi.Py_IncRef(ctypes.py_object(frame.f_globals))
+                return existing
+        return super().__new__(mcls, name, bases, namespace, **kwargs)
+
+
+class CosimSlave(Fmi2Slave, metaclass=_SlaveClass):
     """Base of the project's co-simulation slaves.
 
     A subclass declares ``VARIABLES`` (a sequence of :class:`Var`; their order fixes the value
@@ -388,24 +418,12 @@ class CosimSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        cls = type(self)
+        if "_start_values" not in cls.__dict__:
+            cls._prepare_class_tables()
         self.description = self.MODEL_DESCRIPTION
         self.author = "planar-arm-cosim"
-        self._specs = tuple(self.VARIABLES)
-        self._val: list = []
-        self._vr: Dict[str, int] = {}
-        self._kind_by_type: Dict[str, Dict[int, int]] = {"Real": {}, "Integer": {}, "Boolean": {}}
-        self._readable: Dict[str, frozenset] = {}
-        self._parameter_vrs: List[int] = []
-        self._output_vrs: List[int] = []
-        for spec in self._specs:
-            self._register(spec)
-        for type_name, kinds in self._kind_by_type.items():
-            self._readable[type_name] = frozenset(kinds)
-        self._readable_real = self._readable["Real"]
-        self._real_kind = self._kind_by_type["Real"]
-        self._computed = frozenset(self._output_vrs)
-        self._watched = frozenset(self._vr[name] for name in self.WATCHED_READS)
-        self._lazy = frozenset(self._vr[name] for name in self.LAZY_OUTPUTS)
+        self._val: list = list(cls._start_values)
         self._lazy_stale = True
         self._fresh = set()
         self._mode = "instantiated"
@@ -416,29 +434,50 @@ class CosimSlave(Fmi2Slave):
         self._check_bundled_sources()
 
     # ------------------------------------------------------------------ variables and XML
-    def _register(self, spec):
-        vr = len(self._val)
-        self._val.append(spec.start if spec.start is not None else (False if spec.type == "Boolean" else 0))
-        self._vr[spec.name] = vr
-        kind = {"input": _INPUT, "parameter": _PARAMETER}.get(spec.causality, _READ_ONLY)
-        self._kind_by_type[spec.type][vr] = kind
-        if spec.causality == "parameter":
-            self._parameter_vrs.append(vr)
-        elif spec.causality in ("output", "calculatedParameter"):
-            self._output_vrs.append(vr)
-        cls = {"Real": Real, "Integer": Integer, "Boolean": Boolean}[spec.type]
-        variable = cls(
-            spec.name,
-            start=spec.start,
-            causality=getattr(Fmi2Causality, spec.causality),
-            variability=getattr(Fmi2Variability, spec.variability),
-            description=spec.description,
-            getter=lambda vr=vr: self._val[vr],
-            setter=None,
-        )
-        self.register_variable(variable, nested=False)
-        if variable.value_reference != vr:  # pragma: no cover - pythonfmu's numbering changed
-            raise RuntimeError("value references out of step with pythonfmu's registration")
+    @classmethod
+    def _prepare_class_tables(cls):
+        """The tables every instance of ``cls`` shares, built once per class and process: the
+        variables, value references by name, the dispatch tables of get/set, the start values.
+
+        The variables are not registered with pythonfmu (``Fmi2Slave.register_variable``): every
+        call pythonfmu forwards (get/set, FMU state, the model description) is answered from these
+        tables, so per-instance variable objects would only cost memory.
+        """
+        specs = tuple(cls.VARIABLES)
+        vr_by_name: Dict[str, int] = {}
+        kind_by_type: Dict[str, Dict[int, int]] = {"Real": {}, "Integer": {}, "Boolean": {}}
+        parameter_vrs: List[int] = []
+        output_vrs: List[int] = []
+        start_values = []
+        for vr, spec in enumerate(specs):
+            start_values.append(spec.start if spec.start is not None else (False if spec.type == "Boolean" else 0))
+            if spec.name in vr_by_name:
+                raise ValueError(f"{cls.__name__}: variable {spec.name!r} is declared twice")
+            vr_by_name[spec.name] = vr
+            kind_by_type[spec.type][vr] = {"input": _INPUT, "parameter": _PARAMETER}.get(spec.causality, _READ_ONLY)
+            if spec.causality == "parameter":
+                parameter_vrs.append(vr)
+            elif spec.causality in ("output", "calculatedParameter"):
+                output_vrs.append(vr)
+        cls._specs = specs
+        cls._vr = vr_by_name
+        cls._kind_by_type = kind_by_type
+        cls._readable = {type_name: frozenset(kinds) for type_name, kinds in kind_by_type.items()}
+        cls._readable_real = cls._readable["Real"]
+        cls._real_kind = kind_by_type["Real"]
+        cls._parameter_vrs = tuple(parameter_vrs)
+        cls._output_vrs = tuple(output_vrs)
+        cls._input_vrs = frozenset(vr for kinds in kind_by_type.values() for vr, kind in kinds.items() if kind == _INPUT)
+        cls._computed = frozenset(output_vrs)
+        cls._watched = frozenset(vr_by_name[name] for name in cls.WATCHED_READS)
+        cls._lazy = frozenset(vr_by_name[name] for name in cls.LAZY_OUTPUTS)
+        cls.prepare_class()
+        cls._start_values = tuple(start_values)  # last: marks the class as prepared
+
+    @classmethod
+    def prepare_class(cls):
+        """Hook: class-level tables of a subclass (value-reference tuples and the like), built once per
+        class and process after the variable tables (``cls._vr``)."""
 
     def to_xml(self, model_options: Optional[Dict[str, str]] = None) -> Element:
         """The complete model description (replaces pythonfmu's, which lacks units and structure)."""

@@ -74,11 +74,14 @@ class DigitalPolePlacementController(fmi.CosimSlave):
     VARIABLES = _variables()
     DEFAULT_EXPERIMENT = (0.0, 6.0, DEFAULT_SAMPLE_PERIOD)
 
+    @classmethod
+    def prepare_class(cls):
+        vr = cls._vr
+        cls._vr_in = (vr["y1"], vr["y2"], vr["v1"], vr["v2"])  # the order of e
+        cls._vr_u = (vr["u1"], vr["u2"])
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        vr = self._vr
-        self._vr_in = (vr["y1"], vr["y2"], vr["v1"], vr["v2"])  # the order of e
-        self._vr_u = (vr["u1"], vr["u2"])
         self._s = []
         self._e = None  # the inputs sampled at the start of the current period
         self._period = 0

@@ -88,12 +88,15 @@ class PolePlacementController(fmi.CosimSlave):
     WATCHED_READS = ("u1", "u2")
     DEFAULT_EXPERIMENT = (0.0, 6.0, 2.5e-4)
 
+    @classmethod
+    def prepare_class(cls):
+        vr = cls._vr
+        cls._vr_v = (vr["v1"], vr["v2"])
+        cls._vr_y = (vr["y1"], vr["y2"])
+        cls._vr_u = (vr["u1"], vr["u2"])
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        vr = self._vr
-        self._vr_v = (vr["v1"], vr["v2"])
-        self._vr_y = (vr["y1"], vr["y2"])
-        self._vr_u = (vr["u1"], vr["u2"])
         self._x = [0.0] * 4
         self._u_hist = fmi.InputHistory(2, 0)
         self._y_hist = fmi.InputHistory(2, 0)

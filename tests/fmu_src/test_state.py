@@ -1,5 +1,7 @@
 """fmi2Reset, FMU state get/set/serialise (all hidden state), several instances per process."""
+import gc
 import math
+import sys
 
 import pytest
 
@@ -145,3 +147,34 @@ def test_jittered_step_sizes_replay_bit_identically_from_a_cold_cache(new_instan
     cold = new_instance("PolePlacementController").initialize(**params)
     cold.fmu.setFMUstate(cold.fmu.deSerializeFMUstate(serialized))
     assert run(cold, 40, 80) == first
+
+
+SLAVE_MODULES = {"PlanarArm": "planar_arm", "PlanarArmLinear": "planar_arm_linear",
+                 "PolePlacementController": "pole_placement_controller",
+                 "DigitalPolePlacementController": "digital_pole_placement_controller"}
+
+
+@pytest.mark.parametrize("name", list(SLAVE_MODULES))
+def test_instantiation_builds_no_new_class_and_no_new_tables(new_instance, extracted, name):
+    """pythonfmu 0.7.0 runs the slave script again on every fmi2Instantiate and keeps every class that
+    run defines: the slave class must come out the same object, with the same class-level tables, and
+    the module's globals keep their reference count (pythonfmu releases them once per run)."""
+    new_instance(name).initialize()  # the script is imported by now
+    module = sys.modules[SLAVE_MODULES[name]]
+    cls = getattr(module, name)
+    tables = (cls._specs, cls._vr, cls._kind_by_type, cls._start_values, cls._readable)
+    gc.collect()
+    classes = sum(1 for obj in gc.get_objects() if isinstance(obj, type) and obj.__name__ == name)
+    references = sys.getrefcount(vars(module))
+    for _ in range(4):
+        instance = extracted[name].instance()
+        instance.initialize()
+        instance.step(0.0, 1e-3)
+        instance.free()
+    gc.collect()
+    references_after = sys.getrefcount(vars(module))
+    assert sum(1 for obj in gc.get_objects() if isinstance(obj, type) and obj.__name__ == name) == classes
+    assert getattr(module, name) is cls
+    assert all(now is before for now, before in zip(
+        (cls._specs, cls._vr, cls._kind_by_type, cls._start_values, cls._readable), tables))
+    assert references_after == references
