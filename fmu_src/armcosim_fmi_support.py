@@ -38,6 +38,7 @@ from abc import ABCMeta
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
+from xml.etree import ElementTree
 from xml.etree.ElementTree import Element, SubElement, tostring
 
 from pythonfmu import Fmi2Slave
@@ -60,10 +61,20 @@ __all__ = [
     "real_parameter",
     "integer_parameter",
     "calculated_parameter",
+    "schema_problems",
+    "finite_numbers",
+    "optional",
+    "boolean",
+    "whole_number",
 ]
 
 #: Version of this support module's state format and behaviour.
-SUPPORT_VERSION = 1
+SUPPORT_VERSION = 2
+#: The "format" entry of an FMU state (what _get_fmu_state returns and serialises as JSON).
+STATE_FORMAT = "armcosim-fmu-state"
+_STATE_KEYS = ("format", "support_version", "model", "guid", "mode", "start_time", "time", "stale", "lazy_stale",
+               "values", "fresh", "hidden")
+_MODES = ("instantiated", "initialization", "step", "terminated")
 
 _RAD_TO_DEG = 180.0 / math.pi
 
@@ -92,6 +103,9 @@ _INPUT, _PARAMETER, _READ_ONLY = 0, 1, 2
 # One extra reference to (class, instance, log queue) per exception raised out of a slave; see the
 # module docstring. Never emptied: pythonfmu may release these objects at any later call.
 _PINNED: List[tuple] = []
+
+# resources directory -> GUID of its FMU (read once from modelDescription.xml).
+_GUIDS: Dict[str, Optional[str]] = {}
 
 # (module name, resources directory) pairs already compared with their bundled copies.
 _SOURCES_CHECKED: Dict[tuple, Optional[str]] = {}
@@ -209,6 +223,89 @@ def calculated_parameter(name, unit, description, initial_depends_on=()):
                initial_depends_on=initial_depends_on)
 
 
+def _is_finite_number(value):
+    """A JSON number that is finite (``true``/``false`` are not numbers here)."""
+    return type(value) in (int, float) and math.isfinite(value)
+
+
+_TYPE_CHECKS = {
+    "Real": _is_finite_number,
+    "Integer": lambda value: type(value) is int,
+    "Boolean": lambda value: type(value) is bool,
+}
+_TYPE_TEXT = {"Real": "a finite number", "Integer": "a whole number", "Boolean": "true or false"}
+
+
+def finite_numbers(length):
+    """Checker of :func:`schema_problems`: a list of ``length`` finite numbers."""
+
+    def check(value):
+        if isinstance(value, list) and len(value) == length and all(map(_is_finite_number, value)):
+            return None
+        size = f"{len(value)} entries" if isinstance(value, list) else repr(value)
+        return f"must be a list of {length} finite numbers; got {size}"
+
+    return check
+
+
+def optional(checker):
+    """Checker of :func:`schema_problems`: null, or what ``checker`` accepts."""
+
+    def check(value):
+        if value is None:
+            return None
+        problem = checker(value)
+        return None if problem is None else f"{problem} (or null)"
+
+    return check
+
+
+def boolean(value):
+    """Checker of :func:`schema_problems`: true or false."""
+    return None if type(value) is bool else f"must be true or false; got {value!r}"
+
+
+def whole_number(minimum=0):
+    """Checker of :func:`schema_problems`: a whole number >= ``minimum``."""
+
+    def check(value):
+        return None if type(value) is int and value >= minimum else f"must be a whole number >= {minimum}; got {value!r}"
+
+    return check
+
+
+def schema_problems(data, schema):
+    """Every way ``data`` (a JSON object) differs from ``schema`` (entry name -> checker).
+
+    A checker returns None for an accepted value, else what is wrong ("must be ...; got ...").
+
+    Returns
+    -------
+    list of str
+        Each names its entry: missing ones, unknown ones, and those a checker refuses.
+
+    Examples
+    --------
+    >>> schema_problems({"x": [1.0, float("nan")], "y": 2}, {"x": finite_numbers(2)})
+    ['unknown entries y', 'x must be a list of 2 finite numbers; got 2 entries']
+    """
+    if not isinstance(data, dict):
+        return [f"must be a JSON object; got {data!r}"]
+    problems = []
+    missing = [name for name in schema if name not in data]
+    unknown = sorted(str(name) for name in data if name not in schema)
+    if missing:
+        problems.append(f"missing {', '.join(missing)}")
+    if unknown:
+        problems.append(f"unknown entries {', '.join(unknown)}")
+    for name, checker in schema.items():
+        if name in data:
+            problem = checker(data[name])
+            if problem is not None:
+                problems.append(f"{name} {problem}")
+    return problems
+
+
 def _format_number(value):
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -307,6 +404,22 @@ class InputHistory:
 
     def to_json(self):
         return {"times": list(self.times), "values": [list(v) for v in self.values]}
+
+    def problems(self, data):
+        """What is wrong with ``data`` as this history's :meth:`to_json` (None if nothing): at most
+        ``order + 1`` points, times finite and strictly decreasing (newest first), pairs of finite values."""
+        if not (isinstance(data, dict) and set(data) == {"times", "values"}):
+            return f"must be an object with times and values; got {data!r}"
+        times, values = data["times"], data["values"]
+        if not (isinstance(times, list) and isinstance(values, list) and len(times) == len(values)
+                and len(times) <= self.order + 1):
+            return (f"must hold as many times as values, at most {self.order + 1} (input_extrapolation_order "
+                    f"{self.order} + 1); got {times!r} and {values!r}")
+        if not (all(map(_is_finite_number, times)) and all(a > b for a, b in zip(times, times[1:]))):
+            return f"times must be finite and strictly decreasing (newest first); got {times!r}"
+        if not all(isinstance(v, list) and len(v) == self.channels and all(map(_is_finite_number, v)) for v in values):
+            return f"values must be pairs of finite numbers; got {values!r}"
+        return None
 
     def restore(self, data):
         self.times = [float(t) for t in data["times"]]
@@ -713,7 +826,7 @@ class CosimSlave(Fmi2Slave, metaclass=_SlaveClass):
         specs = self._specs
         return {specs[vr].name: val[vr] for vr in self._parameter_vrs}
 
-    def _ensure_built(self):
+    def _ensure_built(self, context="invalid parameters"):
         key = tuple(self._val[vr] for vr in self._parameter_vrs)
         if key == self._built_for:
             return
@@ -722,7 +835,7 @@ class CosimSlave(Fmi2Slave, metaclass=_SlaveClass):
             self.build(self.parameters())
         except ValueError as error:  # FmuError, InvalidParameterError, DesignError, ...
             problems = getattr(error, "problems", None) or [str(error)]
-            self._fail([f"invalid parameters: {p}" for p in problems])
+            self._fail([f"{context}: {p}" for p in problems])
         self._built_for = key
 
     def _refresh(self):
@@ -843,9 +956,10 @@ class CosimSlave(Fmi2Slave, metaclass=_SlaveClass):
     @_guarded
     def _get_fmu_state(self):
         return {
-            "format": "armcosim-fmu-state",
+            "format": STATE_FORMAT,
             "support_version": SUPPORT_VERSION,
             "model": type(self).__name__,
+            "guid": self._guid(),
             "mode": self._mode,
             "start_time": self._start_time,
             "time": self._time,
@@ -856,29 +970,107 @@ class CosimSlave(Fmi2Slave, metaclass=_SlaveClass):
             "hidden": self.hidden_state() if self._built_for is not None and self._mode != "instantiated" else None,
         }
 
+    def _guid(self):
+        """The GUID of the FMU this instance was instantiated from (its modelDescription.xml), or None."""
+        if not self.resources:
+            return None
+        key = str(self.resources)
+        if key not in _GUIDS:
+            try:
+                root = ElementTree.parse(Path(self.resources).parent / "modelDescription.xml").getroot()
+                _GUIDS[key] = root.get("guid")
+            except (OSError, ElementTree.ParseError):
+                _GUIDS[key] = None
+        return _GUIDS[key]
+
+    def _state_problems(self, state):
+        """Every reason to refuse ``state`` before any of it is restored (the hidden state aside)."""
+        if not isinstance(state, dict):
+            return [f"an FMU state is a JSON object; got {type(state).__name__}"]
+        if state.get("format") != STATE_FORMAT:
+            reason = state.get("error") if state.get("format") == "invalid" else None
+            return [f"not an FMU state of this FMU ({reason or 'format ' + repr(state.get('format'))})"]
+        problems = []
+        missing = [key for key in _STATE_KEYS if key not in state]
+        unknown = sorted(str(key) for key in state if key not in _STATE_KEYS)
+        if missing:
+            problems.append(f"missing {', '.join(missing)}")
+        if unknown:
+            problems.append(f"unknown entries {', '.join(unknown)}")
+        if problems:
+            return problems
+        if state["model"] != type(self).__name__ or state["support_version"] != SUPPORT_VERSION:
+            return [f"a state of {state['model']!r} (support version {state['support_version']!r}) cannot be "
+                    f"restored into {type(self).__name__} (support version {SUPPORT_VERSION})"]
+        if state["guid"] != self._guid():
+            problems.append(f"guid is {state['guid']!r}: a state of another build of {type(self).__name__} "
+                            f"(this FMU: {self._guid()!r})")
+        mode = state["mode"]
+        if mode not in _MODES:
+            problems.append(f"mode must be one of {', '.join(_MODES)}; got {mode!r}")
+        for key in ("start_time", "time"):
+            if not _is_finite_number(state[key]):
+                problems.append(f"{key} must be a finite number [s]; got {state[key]!r}")
+        if not problems and state["time"] < state["start_time"]:
+            problems.append(f"time {state['time']!r} s is before start_time {state['start_time']!r} s")
+        for key in ("stale", "lazy_stale"):
+            if not isinstance(state[key], bool):
+                problems.append(f"{key} must be true or false; got {state[key]!r}")
+        values = state["values"]
+        if not (isinstance(values, list) and len(values) == len(self._specs)):
+            problems.append(f"values must be a list of the {len(self._specs)} variables' values; got "
+                            f"{len(values) if isinstance(values, list) else type(values).__name__}")
+        else:
+            for vr, (spec, value) in enumerate(zip(self._specs, values)):
+                if not _TYPE_CHECKS[spec.type](value):
+                    problems.append(f"values[{vr}] ({spec.name}) must be {_TYPE_TEXT[spec.type]}; got {value!r}")
+        fresh = state["fresh"]
+        if not (isinstance(fresh, list) and all(type(vr) is int and vr in self._input_vrs for vr in fresh)
+                and len(set(fresh)) == len(fresh)):
+            problems.append(f"fresh must list value references of inputs, each once; got {fresh!r}")
+        hidden = state["hidden"]
+        if mode == "instantiated" and hidden is not None:
+            problems.append("hidden must be null in mode instantiated (nothing is built yet)")
+        elif mode in ("step", "terminated") and not isinstance(hidden, dict):
+            problems.append(f"hidden must be the model's state (a JSON object) in mode {mode}; got {hidden!r}")
+        elif mode == "initialization" and not (hidden is None or isinstance(hidden, dict)):
+            problems.append(f"hidden must be null or the model's state (a JSON object); got {hidden!r}")
+        return problems
+
     @_guarded
     def _set_fmu_state(self, state):
-        if not isinstance(state, dict) or state.get("format") != "armcosim-fmu-state":
-            reason = state.get("error") if isinstance(state, dict) else None
-            self._fail(f"not an FMU state of this FMU{': ' + reason if reason else ''}")
-        if state.get("model") != type(self).__name__ or state.get("support_version") != SUPPORT_VERSION:
-            self._fail(
-                f"FMU state of {state.get('model')!r} (support version {state.get('support_version')!r}) "
-                f"cannot be restored into {type(self).__name__} (support version {SUPPORT_VERSION})"
-            )
-        values = list(state["values"])
-        if len(values) != len(self._val):
-            self._fail("FMU state has the wrong number of variables")
+        """Restore a state after checking it as strictly as a parameter: keys, types, sizes,
+        finiteness, model, support version and GUID, then the parameters (the model is built for
+        them) and the hidden state (:meth:`hidden_state_problems`). A refused state is logged and
+        ends the call with an exception (pythonfmu: fmi2Fatal); outputs are always recomputed from
+        the restored state, never taken from it."""
+        problems = self._state_problems(state)
+        if problems:
+            self._fail([f"FMU state refused: {problem}" for problem in problems])
+        previous, values = self._val, [float(v) if spec.type == "Real" else v
+                                       for spec, v in zip(self._specs, state["values"])]
+        key = tuple(values[vr] for vr in self._parameter_vrs)
+        if self._built_for is not None and key == self._built_for:
+            for vr in self._output_vrs:  # the calculated parameters of the design built for these parameters
+                if self._specs[vr].causality == "calculatedParameter":
+                    values[vr] = previous[vr]
+        else:
+            self._built_for = None
         self._val = values
-        self._fresh = set(int(vr) for vr in state["fresh"])
+        self._fresh = set(state["fresh"])
         self._mode = state["mode"]
         self._start_time = float(state["start_time"])
         self._time = float(state["time"])
-        if state["hidden"] is not None:
-            self._ensure_built()
-            self.restore_hidden_state(state["hidden"])
-        self._stale = bool(state["stale"])
-        self._lazy_stale = bool(state["lazy_stale"])
+        hidden = state["hidden"]
+        if hidden is not None:
+            # refuses parameters the model refuses (an unstable pole set, a negative mass)
+            self._ensure_built("FMU state refused: invalid parameters")
+            problems = self.hidden_state_problems(hidden)
+            if problems:
+                self._fail([f"FMU state refused: hidden.{problem}" for problem in problems])
+            self.restore_hidden_state(hidden)
+        self._stale = True
+        self._lazy_stale = True
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
@@ -891,7 +1083,7 @@ class CosimSlave(Fmi2Slave, metaclass=_SlaveClass):
     def _fmu_state_from_bytes(state: bytes):
         try:
             return json.loads(state.decode("utf-8"))
-        except (UnicodeDecodeError, ValueError) as error:
+        except (UnicodeDecodeError, ValueError, RecursionError) as error:
             return {"format": "invalid", "error": f"cannot deserialise: {error}"}
 
     # ------------------------------------------------------------------ hooks
@@ -911,6 +1103,11 @@ class CosimSlave(Fmi2Slave, metaclass=_SlaveClass):
         raise NotImplementedError
 
     def restore_hidden_state(self, data):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def hidden_state_problems(self, data):  # pragma: no cover - abstract
+        """Every reason to refuse ``data`` as this model's hidden state (for the parameters now built),
+        each naming its entry: see :func:`schema_problems`."""
         raise NotImplementedError
 
     def compute_lazy_outputs(self):

@@ -165,6 +165,22 @@ class DigitalPolePlacementController(fmi.CosimSlave):
     def hidden_state(self):
         return {"s": list(self._s), "e": None if self._e is None else list(self._e), "period": self._period}
 
+    def hidden_state_problems(self, data):
+        problems = fmi.schema_problems(data, {"s": fmi.finite_numbers(len(self._S0)),
+                                              "e": fmi.optional(fmi.finite_numbers(4)), "period": fmi.whole_number(0)})
+        if problems or self._mode not in ("step", "terminated"):
+            return problems
+        # the sampling grid: the state's time lies in its period, on the period's start when nothing is sampled
+        T, t0, period = self._T, self._start_time, data["period"]
+        start = t0 + period * T
+        if data["e"] is None and abs(self._time - start) > _time_tolerance(T, start):
+            problems.append(f"period {period} starts at {start!r} s, but the state's time is {self._time!r} s and "
+                            "no sample was taken (e is null)")
+        elif not (start - _time_tolerance(T, start) <= self._time <= start + T + _time_tolerance(T, start + T)):
+            problems.append(f"period {period} spans {start!r} s to {start + T!r} s (sample_period {T!r} s), but the "
+                            f"state's time is {self._time!r} s")
+        return problems
+
     def restore_hidden_state(self, data):
         self._s = [float(x) for x in data["s"]]
         self._e = None if data["e"] is None else tuple(float(x) for x in data["e"])

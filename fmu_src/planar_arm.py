@@ -82,6 +82,9 @@ class PlanarArm(arm.ArmSlave):
     def hidden_state(self):
         return {"x": list(self._x), "history": self._history.to_json()}
 
+    def hidden_state_problems(self, data):
+        return fmi.schema_problems(data, {"x": fmi.finite_numbers(6), "history": self._history.problems})
+
     def restore_hidden_state(self, data):
         self._x = tuple(float(v) for v in data["x"])
         self._history.restore(data["history"])

@@ -62,6 +62,9 @@ class PlanarArmLinear(arm.ArmSlave):
     def hidden_state(self):
         return {"dx": list(self._dx), "history": self._history.to_json()}
 
+    def hidden_state_problems(self, data):
+        return fmi.schema_problems(data, {"dx": fmi.finite_numbers(6), "history": self._history.problems})
+
     def restore_hidden_state(self, data):
         self._dx = [float(v) for v in data["dx"]]
         self._history.restore(data["history"])

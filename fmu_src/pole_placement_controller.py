@@ -220,10 +220,21 @@ class PolePlacementController(fmi.CosimSlave):
             "y_ext": None if self._y_ext is None else list(self._y_ext),
         }
 
+    def hidden_state_problems(self, data):
+        def u_read(value):
+            if isinstance(value, list) and len(value) == 2 and all(v is None or fmi.finite_numbers(1)([v]) is None
+                                                                   for v in value):
+                return None
+            return f"must be a pair, each a finite number or null; got {value!r}"
+
+        return fmi.schema_problems(data, {
+            "x": fmi.finite_numbers(4), "u_history": self._u_hist.problems, "y_history": self._y_hist.problems,
+            "u_read": u_read, "stepped": fmi.boolean, "y_ext": fmi.optional(fmi.finite_numbers(2))})
+
     def restore_hidden_state(self, data):
         self._x = [float(v) for v in data["x"]]
         self._u_hist.restore(data["u_history"])
         self._y_hist.restore(data["y_history"])
         self._u_read = [None if v is None else float(v) for v in data["u_read"]]
-        self._stepped = bool(data.get("stepped", True))
+        self._stepped = bool(data["stepped"])
         self._y_ext = None if data["y_ext"] is None else [float(v) for v in data["y_ext"]]

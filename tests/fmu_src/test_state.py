@@ -1,9 +1,14 @@
 """fmi2Reset, FMU state get/set/serialise (all hidden state), several instances per process."""
+import copy
 import gc
+import json
 import math
 import sys
 
 import pytest
+from fmpy.fmi2 import fmi2Error, fmi2Fatal
+
+from .fmpy_harness import FMICallException
 
 PLANT_OUT = ["theta1", "theta2", "omega1", "omega2", "tau1", "tau2", "x_tip", "y_tip"]
 
@@ -178,3 +183,103 @@ def test_instantiation_builds_no_new_class_and_no_new_tables(new_instance, extra
     assert all(now is before for now, before in zip(
         (cls._specs, cls._vr, cls._kind_by_type, cls._start_values, cls._readable), tables))
     assert references_after == references
+
+
+def _serialized_state(new_instance, name, steps=7):
+    """A running instance's serialised state as a JSON object, and the instance."""
+    params, outputs, inputs = CASES.get(name, (dict(theta2_eq=0.2), ["u1", "u2"],
+                                                lambda t: dict(v1=0.1, v2=0.3, y1=0.0, y2=0.2)))
+    h = 5e-4
+    instance = new_instance(name).initialize(**params)
+    _run(instance, inputs, outputs, 0.0, steps, h)
+    state = instance.fmu.getFMUstate()
+    data = json.loads(bytes(instance.fmu.serializeFMUstate(state)))
+    instance.fmu.freeFMUstate(state)
+    return data, instance
+
+
+def _restore(new_instance, name, payload):
+    """Deserialise ``payload`` (bytes) into a fresh instance and set it: (raised exception or None, instance)."""
+    target = new_instance(name).initialize()
+    try:
+        state = target.fmu.deSerializeFMUstate(payload)
+        target.fmu.setFMUstate(state)
+    except FMICallException as error:
+        return error, target
+    return None, target
+
+
+def _vr_of(name, variable, extracted):
+    return extracted[name].variables[variable].valueReference
+
+
+def _tampered(data, change):
+    data = copy.deepcopy(data)
+    change(data)
+    return json.dumps(data, allow_nan=True).encode()
+
+
+TAMPERED = {
+    "hidden null": ("PlanarArm", lambda d, vr: d.update(hidden=None), "hidden must be the model's state"),
+    "theta1_0 NaN": ("PlanarArm", lambda d, vr: d["values"].__setitem__(vr("theta1_0"), math.nan),
+                     "(theta1_0) must be a finite number"),
+    "negative mass": ("PlanarArmLinear", lambda d, vr: d["values"].__setitem__(vr("m1"), -1.0),
+                      "m1 must be a finite number > 0"),
+    "order a string": ("PlanarArm", lambda d, vr: d["values"].__setitem__(vr("input_extrapolation_order"), "2"),
+                       "(input_extrapolation_order) must be a whole number"),
+    "x cut": ("PlanarArm", lambda d, vr: d["hidden"].update(x=d["hidden"]["x"][:5]),
+              "hidden.x must be a list of 6 finite numbers"),
+    "dx infinite": ("PlanarArmLinear", lambda d, vr: d["hidden"]["dx"].__setitem__(0, math.inf),
+                    "hidden.dx must be a list of 6 finite numbers"),
+    "history too long": ("PlanarArm", lambda d, vr: d["hidden"]["history"].update(
+        times=[3e-3, 2e-3, 1e-3, 0.0], values=[[0.0, 0.0]] * 4), "at most 3 (input_extrapolation_order 2"),
+    "history unordered": ("PlanarArmLinear", lambda d, vr: d["hidden"]["history"]["times"].reverse(),
+                          "strictly decreasing"),
+    "s cut": ("DigitalPolePlacementController", lambda d, vr: d["hidden"].update(s=d["hidden"]["s"][:1]),
+              "hidden.s must be a list of"),
+    "period off": ("DigitalPolePlacementController", lambda d, vr: d["hidden"].update(period=d["hidden"]["period"] + 3),
+                   "hidden.period"),
+    "u_read text": ("PolePlacementController", lambda d, vr: d["hidden"].update(u_read=["a", None]),
+                    "hidden.u_read must be a pair"),
+    "stepped missing": ("PolePlacementController", lambda d, vr: d["hidden"].pop("stepped"), "hidden.missing stepped"),
+    "unknown entry": ("PolePlacementController", lambda d, vr: d.update(extra=1), "unknown entries extra"),
+    "other model": ("PlanarArm", lambda d, vr: d.update(model="PlanarArmLinear"), "cannot be restored into PlanarArm"),
+    "old version": ("PlanarArm", lambda d, vr: d.update(support_version=1), "support version 1"),
+    "other build": ("PlanarArm", lambda d, vr: d.update(guid="{00000000-0000-0000-0000-000000000000}"),
+                    "another build of PlanarArm"),
+    "bad mode": ("PlanarArmLinear", lambda d, vr: d.update(mode="running"), "mode must be one of"),
+    "time NaN": ("PlanarArmLinear", lambda d, vr: d.update(time=math.nan), "time must be a finite number"),
+    "fresh output": ("PlanarArm", lambda d, vr: d.update(fresh=[vr("theta1")]), "fresh must list value references"),
+}
+
+
+@pytest.mark.parametrize("case", list(TAMPERED))
+def test_a_tampered_state_is_refused_with_a_logged_reason(new_instance, extracted, case):
+    """Serialised states are JSON: each edit below is refused by fmi2SetFMUstate (pythonfmu: fmi2Fatal,
+    the only failure it can return), and the log names what is wrong."""
+    name, change, fragment = TAMPERED[case]
+    data, _ = _serialized_state(new_instance, name)
+    error, target = _restore(new_instance, name, _tampered(data, lambda d: change(d, lambda v: _vr_of(name, v, extracted))))
+    assert error is not None and error.status == fmi2Fatal
+    errors = "\n".join(text for status, text in target.messages if status == fmi2Error)
+    assert "FMU state refused" in errors and fragment in errors, errors
+
+
+@pytest.mark.parametrize("payload, fragment", [(b'{"format": "armcosim-fmu-state", "va', "cannot deserialise"),
+                                               (b"null", "JSON object"), (b"[1, 2]", "JSON object"),
+                                               (b"{}", "not an FMU state"), (b"[" * 100000, "cannot deserialise")],
+                         ids=["truncated", "null", "list", "empty", "deeply nested"])
+def test_a_state_that_is_no_state_is_refused(new_instance, payload, fragment):
+    error, target = _restore(new_instance, "PlanarArmLinear", payload)
+    assert error is not None and error.status == fmi2Fatal
+    assert fragment in "\n".join(text for status, text in target.messages if status == fmi2Error)
+
+
+def test_outputs_are_recomputed_from_the_restored_state(new_instance, extracted):
+    """An output value in a state is never taken from it: a tampered theta1 reads as the model computes it."""
+    data, source = _serialized_state(new_instance, "PlanarArm")
+    expected = source.get("theta1")
+    error, target = _restore(new_instance, "PlanarArm", _tampered(
+        data, lambda d: d["values"].__setitem__(_vr_of("PlanarArm", "theta1", extracted), 123.0)))
+    assert error is None
+    assert target.get("theta1") == expected != 123.0
