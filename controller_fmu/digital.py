@@ -113,6 +113,7 @@ from .poles import validate_discrete_pole_set, validate_pole_set
 from .structure_theorem import structure_theorem
 
 __all__ = [
+    "ARM_SAMPLE_PERIODS",
     "METHODS",
     "left_coprime_factors",
     "disturbance_response",
@@ -127,6 +128,10 @@ __all__ = [
 
 #: The discretisations :func:`digital_design` knows: the delta redesign and two emulations.
 METHODS = ("delta", "zoh", "tustin")
+#: The sample periods [s] digital_design takes for the arm: below 1e-5 s the delta design's Q loses the
+#: row degree it needs (1e-6 s: "must be strictly proper"), at 10 s the sampled arm is no longer
+#: observable; every period in between that was tried (1e-5 .. 1 s) gives a stable design.
+ARM_SAMPLE_PERIODS = (1e-5, 1.0)
 #: The band [rad/s] over which the arm's digital loop is made to reject disturbances as the continuous
 #: design does (module docstring, step 4).
 DISTURBANCE_BAND = np.logspace(-1.0, 1.0, 31)
@@ -451,6 +456,9 @@ def digital_design(
         else:
             params = dataclasses.replace(params, kv=float(kv))
     T = _checked_sample_period(sample_period, problems)
+    if T is not None and not ARM_SAMPLE_PERIODS[0] <= T <= ARM_SAMPLE_PERIODS[1]:
+        problems.append((InvalidSamplingError, f"sample_period must lie in [{ARM_SAMPLE_PERIODS[0]:g}, "
+                                               f"{ARM_SAMPLE_PERIODS[1]:g}] s for the arm's design; got {T!r}"))
     if method not in METHODS:
         allowed = ", ".join(repr(name) for name in METHODS)
         problems.append((InvalidSamplingError, f"method must be one of {allowed}; got {method!r}"))

@@ -11,13 +11,16 @@ import math
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from controller_fmu import THESIS_OBSERVER_POLES, THESIS_POLES, manipulator_design
+from controller_fmu.digital import ARM_SAMPLE_PERIODS
 from cosim.errors import CoSimulationError, InputError
 from cosim.fmi.build import FMU_NAMES, build_fmus
+from cosim.fmi.identity import FmuFileError, check_fmu_file
 from cosim.fmi.results import CsvWriter
 from cosim.thesis.experiments import (
     DEFAULT_COMM_STEP,
@@ -44,7 +47,7 @@ from cosim.thesis.studies import (
     envelope_study,
     payload_study,
 )
-from cosim.thesis.sweep import parse_values, run_sweep, sweep_cases
+from cosim.thesis.sweep import MIN_COMM_STEP, parse_values, run_sweep, sweep_cases
 from plant_fmu.kinematics import THESIS_LINE
 
 __all__ = ["main", "parse_complex_list", "build_parser", "CommandLineError"]
@@ -165,11 +168,20 @@ def _command_build(arguments):
 
 
 def _fmus(directory):
-    """The project's FMUs in ``directory``, building them if missing."""
+    """The project's FMUs in ``directory``, building them if missing; a file there that is not a
+    readable FMU is refused (naming --fmu-dir and the file) before anything runs."""
     directory = Path(directory)
     paths = {name: directory / f"{name}.fmu" for name in FMU_NAMES}
     if not all(path.exists() for path in paths.values()):
         paths = build_fmus(directory)
+    problems = []
+    for path in paths.values():
+        try:
+            check_fmu_file(path)
+        except FmuFileError as error:
+            problems.append(f"--fmu-dir: {error} (delete it to have it built again)")
+    if problems:
+        raise CommandLineError(problems)
     return paths
 
 
@@ -202,21 +214,35 @@ def _fmu_choice(value, choices, fmus, flag):
     path = Path(value)
     if not (path.suffix.lower() == ".fmu" and path.is_file()):
         raise CommandLineError(f"{flag} must be {', '.join(choices)} or an existing .fmu file; got {value!r}")
+    try:
+        check_fmu_file(path)
+    except FmuFileError as error:
+        raise CommandLineError(f"{flag}: {error}") from None
     return path
+
+
+def _sample_period_problem(flag, value):
+    """A problem of a digital controller's sample period (None if it is in the design's range)."""
+    low, high = ARM_SAMPLE_PERIODS
+    if value is not None and not low <= value <= high:
+        return f"{flag} must lie in [{low:g}, {high:g}] s (the range of the arm's digital design); got {value:g}"
+    return None
 
 
 def _simulation_problems(arguments):
     problems = []
     if not arguments.stop_time > 0:
         problems.append(f"--stop-time must be > 0 s; got {arguments.stop_time}")
-    if arguments.comm_step is not None and not arguments.comm_step > 0:
-        problems.append(f"--comm-step must be > 0 s; got {arguments.comm_step}")
+    if arguments.comm_step is not None and not arguments.comm_step >= MIN_COMM_STEP:
+        problems.append(f"--comm-step must be >= {MIN_COMM_STEP:g} s; got {arguments.comm_step}")
+    if arguments.output_interval is not None and not arguments.output_interval > 0:
+        problems.append(f"--output-interval must be > 0 s; got {arguments.output_interval}")
     if arguments.ramp is not None and not arguments.ramp > 0:
         problems.append(f"--ramp must be > 0 s; got {arguments.ramp}")
     if arguments.extrapolation not in (0, 1, 2):
         problems.append(f"--extrapolation must be 0, 1 or 2; got {arguments.extrapolation}")
-    if arguments.sample_period is not None and not arguments.sample_period > 0:
-        problems.append(f"--sample-period must be > 0 s; got {arguments.sample_period}")
+    if _sample_period_problem("--sample-period", arguments.sample_period):
+        problems.append(_sample_period_problem("--sample-period", arguments.sample_period))
     # (for a controller given by path, closed_loop_description checks this against the FMU itself)
     if arguments.controller == "continuous" and (arguments.sample_period is not None or arguments.design_method is not None):
         problems.append("--sample-period and --design-method go with --controller digital")
@@ -320,8 +346,8 @@ def _command_export_c(arguments):
     poles = parse_complex_list(arguments.poles, "--poles") if arguments.poles else list(THESIS_POLES)
     observer = (parse_complex_list(arguments.observer_poles, "--observer-poles") if arguments.observer_poles
                 else list(THESIS_OBSERVER_POLES))
-    if not arguments.sample_period > 0:
-        raise CommandLineError(f"--sample-period must be > 0 s; got {arguments.sample_period}")
+    if _sample_period_problem("--sample-period", arguments.sample_period):
+        raise CommandLineError(_sample_period_problem("--sample-period", arguments.sample_period))
     path = export_c_controller(Path(arguments.out), theta_eq, arguments.sample_period, poles=poles,
                                observer_poles=observer, method=arguments.design_method)
     print(f"DigitalPolePlacementControllerC: {path} ({arguments.design_method} design, T = {arguments.sample_period:g} s, "
@@ -330,69 +356,122 @@ def _command_export_c(arguments):
 
 
 def _sweep_grid(arguments):
-    """The value lists of the sweep flags (degrees and SI as given) and the names of those swept."""
+    """The value lists of the sweep flags (degrees and SI as given) and the names of those swept.
+
+    Raises
+    ------
+    CommandLineError
+        Every flag whose value does not parse, at once.
+    """
+    problems = []
+
+    def values(text, flag, kind=float):
+        try:
+            return parse_values(text, flag, kind=kind)
+        except InputError as error:
+            problems.extend(error.problems)
+            return [None]
+
     grid = {
-        "theta1": parse_values(arguments.theta1, "--theta1"),
-        "theta2": parse_values(arguments.theta2, "--theta2"),
-        "payload": parse_values(arguments.payload, "--payload"),
-        "controller": parse_values(arguments.controller, "--controller", kind=str),
+        "theta1": values(arguments.theta1, "--theta1"),
+        "theta2": values(arguments.theta2, "--theta2"),
+        "payload": values(arguments.payload, "--payload"),
+        "controller": values(arguments.controller, "--controller", kind=str),
     }
     if arguments.step is not None and (arguments.step1 is not None or arguments.step2 is not None):
-        raise CommandLineError("give --step (both joints) or --step1/--step2, not both")
+        problems.append("give --step (both joints) or --step1/--step2, not both")
     if arguments.step1 is not None or arguments.step2 is not None:
-        grid["step1"] = parse_values(arguments.step1 or "0", "--step1")
-        grid["step2"] = parse_values(arguments.step2 or "0", "--step2")
+        grid["step1"] = values(arguments.step1 or "0", "--step1")
+        grid["step2"] = values(arguments.step2 or "0", "--step2")
     else:
-        grid["step1"] = parse_values(arguments.step or "10", "--step")
+        grid["step1"] = values(arguments.step or "10", "--step")
         grid["step2"] = None
-    grid["comm_step"] = parse_values(arguments.comm_step, "--comm-step") if arguments.comm_step else [None]
-    grid["sample_period"] = (parse_values(arguments.sample_period, "--sample-period") if arguments.sample_period
-                             else [1e-3])
-    grid["poles"] = ([parse_complex_list(text, "--poles") for text in arguments.poles.split(";")]
-                     if arguments.poles else [list(THESIS_POLES)])
+    grid["comm_step"] = values(arguments.comm_step, "--comm-step") if arguments.comm_step else [None]
+    grid["sample_period"] = values(arguments.sample_period, "--sample-period") if arguments.sample_period else [1e-3]
+    try:
+        grid["poles"] = ([parse_complex_list(text, "--poles") for text in arguments.poles.split(";")]
+                         if arguments.poles else [list(THESIS_POLES)])
+    except InputError as error:
+        problems.extend(error.problems)
+    if problems:
+        raise CommandLineError(problems)
     swept = {name for name, values in grid.items() if values is not None and len(values) > 1}
     if grid["step2"] is not None:
         swept |= {"step1", "step2"}
     return grid, swept
 
 
+def _study_problems(arguments):
+    """Problems of the options sweep, envelope and payload share."""
+    problems = []
+    if not arguments.stop_time > 0:
+        problems.append(f"--stop-time must be > 0 s; got {arguments.stop_time:g}")
+    if arguments.workers is not None and not arguments.workers >= 1:
+        problems.append(f"--workers must be a whole number >= 1; got {arguments.workers}")
+    return problems
+
+
 def _command_sweep(arguments):
-    grid, swept = _sweep_grid(arguments)
-    cases = sweep_cases(**grid)
+    problems = _study_problems(arguments)
+    try:
+        grid, swept = _sweep_grid(arguments)
+        cases = sweep_cases(**grid)
+    except InputError as error:
+        problems += error.problems
+    if problems:
+        raise CommandLineError(problems)
     out = Path(arguments.out)
     fmus = _fmus(arguments.fmu_dir or out / "fmus")
     print(f"sweep: {len(cases)} cases ({', '.join(sorted(swept)) or 'one point'}) into {out}; "
           f"{'scheduler ' + arguments.scheduler if arguments.scheduler else 'a local Dask cluster'}")
     rows = run_sweep(cases, out, Path(fmus["PlanarArm"]).parent, swept=swept, scheduler=arguments.scheduler,
-                     workers=arguments.workers, stop_time=arguments.stop_time)
+                     workers=arguments.workers, stop_time=arguments.stop_time, retry_failed=arguments.retry_failed)
     failed = [row for row in rows if row["stable"] != "Y"]
     print(f"wrote {out / 'sweep.csv'}: {len(rows)} rows, {len(failed)} unstable or failed")
     return 0
 
 
+def _study_grid(arguments, parsers):
+    """The value lists of a study's flags (``name -> (flag, default)``); every problem raised at once."""
+    problems = _study_problems(arguments)
+    values = {}
+    for name, (flag, default) in parsers.items():
+        try:
+            values[name] = parse_values(getattr(arguments, name), flag) if getattr(arguments, name) else default
+        except InputError as error:
+            problems += error.problems
+    if problems:
+        raise CommandLineError(problems)
+    return values
+
+
 def _command_envelope(arguments):
     out = Path(arguments.out)
+    grid = _study_grid(arguments, {"theta2": ("--theta2", ENVELOPE_THETA2), "step": ("--step", ENVELOPE_STEPS)})
+    sweep_cases(theta2=tuple(grid["theta2"]), step1=tuple(grid["step"]))  # refuses a bad grid before any build
     fmus = _fmus(arguments.fmu_dir or out / "fmus")
-    theta2 = parse_values(arguments.theta2, "--theta2") if arguments.theta2 else ENVELOPE_THETA2
-    steps = parse_values(arguments.step, "--step") if arguments.step else ENVELOPE_STEPS
-    envelope_study(out, Path(fmus["PlanarArm"]).parent, theta2=theta2, steps=steps, scheduler=arguments.scheduler,
-                   workers=arguments.workers, stop_time=arguments.stop_time)
+    envelope_study(out, Path(fmus["PlanarArm"]).parent, theta2=grid["theta2"], steps=grid["step"],
+                   scheduler=arguments.scheduler, workers=arguments.workers, stop_time=arguments.stop_time,
+                   retry_failed=arguments.retry_failed)
     print(f"wrote {out / 'envelope.md'} and {out / 'sweep.csv'}")
     return 0
 
 
 def _command_payload(arguments):
     out = Path(arguments.out)
+    grid = _study_grid(arguments, {"payload": ("--payload", PAYLOADS), "theta2": ("--theta2", PAYLOAD_THETA2)})
+    sweep_cases(theta2=tuple(grid["theta2"]), step1=(arguments.step,), payload=tuple(grid["payload"]))
     fmus = _fmus(arguments.fmu_dir or out / "fmus")
-    payloads = parse_values(arguments.payload, "--payload") if arguments.payload else PAYLOADS
-    theta2 = parse_values(arguments.theta2, "--theta2") if arguments.theta2 else PAYLOAD_THETA2
-    payload_study(out, Path(fmus["PlanarArm"]).parent, payloads=payloads, theta2=theta2, step=arguments.step,
-                  scheduler=arguments.scheduler, workers=arguments.workers, stop_time=arguments.stop_time)
+    payload_study(out, Path(fmus["PlanarArm"]).parent, payloads=grid["payload"], theta2=grid["theta2"],
+                  step=arguments.step, scheduler=arguments.scheduler, workers=arguments.workers,
+                  stop_time=arguments.stop_time, retry_failed=arguments.retry_failed)
     print(f"wrote {out / 'payload.md'} and {out / 'sweep.csv'}")
     return 0
 
 
 def _command_reproduce(arguments):
+    if not arguments.workers >= 1:
+        raise CommandLineError(f"--workers must be a whole number >= 1; got {arguments.workers}")
     return reproduce(Path(arguments.out), workers=arguments.workers, quick=arguments.quick, fmu_dir=arguments.fmu_dir)
 
 
@@ -470,6 +549,8 @@ def build_parser():
     sweep.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT")
     sweep.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
     sweep.add_argument("--out", required=True, help="output directory (sweep.csv, cases/); a rerun resumes")
+    sweep.add_argument("--retry-failed", action="store_true",
+                       help="run the cases stored as failed (a run that did not reach the end) again")
     sweep.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs (default OUT/fmus)")
     sweep.set_defaults(handler=_command_sweep)
 
@@ -486,6 +567,8 @@ def build_parser():
         command.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT")
         command.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
         command.add_argument("--out", required=True, help="output directory; a rerun resumes")
+        command.add_argument("--retry-failed", action="store_true",
+                             help="run the cases stored as failed (a run that did not reach the end) again")
         command.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs (default OUT/fmus)")
         command.set_defaults(handler=handler)
 
@@ -498,12 +581,26 @@ def build_parser():
     return parser
 
 
+#: Commands whose work survives an interruption: a rerun on the same --out does only what is missing.
+RESUMABLE = ("sweep", "envelope", "payload", "reproduce")
+
+
+def _one_line_warning(message, category, filename, lineno, line=None):
+    return f"armcosim: warning: {message}\n"
+
+
 def main(argv=None):
-    """Entry point of ``armcosim``; returns the exit status."""
+    """Entry point of ``armcosim``; returns the exit status (130 after Ctrl-C)."""
     parser = build_parser()
     arguments = parser.parse_args(argv)
+    shown = warnings.formatwarning
+    warnings.formatwarning = _one_line_warning  # one line per warning, as the errors
     try:
         return arguments.handler(arguments)
+    except KeyboardInterrupt:
+        resume = "; rerun to resume" if arguments.command in RESUMABLE else ""
+        print(f"armcosim {arguments.command}: interrupted{resume}", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # output piped into head & co.
         return 0
     except (ValueError, CoSimulationError, OSError) as error:
@@ -512,6 +609,8 @@ def main(argv=None):
         message = str(error).splitlines()[0] if str(error) else type(error).__name__
         print(f"armcosim {arguments.command}: error: {message}", file=sys.stderr)
         return 2
+    finally:
+        warnings.formatwarning = shown
 
 
 if __name__ == "__main__":

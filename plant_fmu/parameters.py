@@ -34,6 +34,12 @@ _UNITS = {
     "payload": ("kg", True),
 }
 
+#: The largest payload, in multiples of the links' mass m1 + m2 (81.56 kg for Table II.1). Real
+#: manipulators carry less than their own mass; at ten times it, the arm stretched, the payload's
+#: inertia about joint 1 is 31 times the bare arm's (57.5 against 1.87 kg.m^2) and the steppers'
+#: 4.3 N.m accelerate it by 0.07 rad/s^2: more is a typing error, not a payload of this arm.
+MAX_PAYLOAD_RATIO = 10.0
+
 #: Unit (as FMI model descriptions write it) and description of every field, for the FMUs.
 PARAMETER_INFO = {
     "m1": ("kg", "mass of link 1 (Table II.1)"),
@@ -149,8 +155,17 @@ class ArmParameters:
                 value < 0.0 if zero_ok else value <= 0.0
             ):
                 problems.append(f"{f.name} must be a finite number {bound} [{unit}], got {value!r}")
+        masses_valid = not any(p.startswith(("m1 ", "m2 ", "payload ")) for p in problems)
+        if masses_valid and self.payload > self.max_payload:
+            problems.append(f"payload must be at most {MAX_PAYLOAD_RATIO:g} (m1 + m2) = {self.max_payload:g} kg, "
+                            f"got {self.payload!r}")
         if problems:
             raise InvalidParameterError(problems)
+
+    @property
+    def max_payload(self):
+        """The largest payload [kg] the model takes: ``MAX_PAYLOAD_RATIO * (m1 + m2)``."""
+        return MAX_PAYLOAD_RATIO * (self.m1 + self.m2)
 
     def replace(self, **changes):
         """Return a copy with some constants changed (validated again).

@@ -40,8 +40,10 @@ GOOD_ENOUGH_ERROR_DEG = 1.0
 
 
 def envelope_study(out_dir, fmu_dir, theta2=ENVELOPE_THETA2, steps=ENVELOPE_STEPS, scheduler=None, workers=None,
-                   stop_time=15.0):
+                   stop_time=15.0, retry_failed=False):
     """Sweep theta20 x step at theta10 = 0 and write ``out_dir/envelope.md`` with its maps.
+
+    ``retry_failed``: run the cases recorded as failed again (:func:`cosim.thesis.sweep.run_sweep`).
 
     Returns
     -------
@@ -51,7 +53,7 @@ def envelope_study(out_dir, fmu_dir, theta2=ENVELOPE_THETA2, steps=ENVELOPE_STEP
     out_dir = Path(out_dir)
     cases = sweep_cases(theta2=tuple(theta2), step1=tuple(steps))
     rows = run_sweep(cases, out_dir, fmu_dir, swept={"theta2", "step1"}, scheduler=scheduler, workers=workers,
-                     stop_time=stop_time)
+                     stop_time=stop_time, retry_failed=retry_failed)
     figures = out_dir / "figures"
     figures.mkdir(exist_ok=True)
     theta2 = sorted({row["theta2"] for row in rows})
@@ -102,9 +104,10 @@ def loop_margin(theta2_eq, payload, params=TABLE_II_1):
     return float(np.max(loop.poles().real))
 
 
-def unstable_payload(theta2_eq, limit=100.0, tolerance=1e-3, params=TABLE_II_1):
+def unstable_payload(theta2_eq, limit=None, tolerance=1e-3, params=TABLE_II_1):
     """The smallest payload [kg] at which the linearised loop at theta2_eq goes unstable (bisection), or
-    None if it stays stable up to ``limit``.
+    None if it stays stable up to ``limit`` (default: the largest payload the arm takes,
+    ``params.max_payload``).
 
     The plant is the arm with the payload linearised at (0, theta2_eq); the compensator is designed
     for the arm without it (:func:`controller_fmu.manipulator_design`).
@@ -112,6 +115,7 @@ def unstable_payload(theta2_eq, limit=100.0, tolerance=1e-3, params=TABLE_II_1):
     def stable(mass):
         return loop_margin(theta2_eq, mass, params) < 0.0
 
+    limit = params.max_payload if limit is None else limit
     if stable(limit):
         return None
     low, high = 0.0, limit
@@ -122,8 +126,10 @@ def unstable_payload(theta2_eq, limit=100.0, tolerance=1e-3, params=TABLE_II_1):
 
 
 def payload_study(out_dir, fmu_dir, payloads=PAYLOADS, theta2=PAYLOAD_THETA2, step=10.0, scheduler=None,
-                  workers=None, stop_time=15.0):
+                  workers=None, stop_time=15.0, retry_failed=False):
     """Sweep payload x theta20 (10 deg step at theta10 = 0) and write ``out_dir/payload.md``.
+
+    ``retry_failed``: run the cases recorded as failed again (:func:`cosim.thesis.sweep.run_sweep`).
 
     Returns
     -------
@@ -133,7 +139,7 @@ def payload_study(out_dir, fmu_dir, payloads=PAYLOADS, theta2=PAYLOAD_THETA2, st
     out_dir = Path(out_dir)
     cases = sweep_cases(theta2=tuple(theta2), step1=(float(step),), payload=tuple(payloads))
     rows = run_sweep(cases, out_dir, fmu_dir, swept={"theta2", "payload"}, scheduler=scheduler, workers=workers,
-                     stop_time=stop_time)
+                     stop_time=stop_time, retry_failed=retry_failed)
     thresholds = {angle: unstable_payload(math.radians(angle)) for angle in sorted({r["theta2"] for r in rows})}
     figures = out_dir / "figures"
     figures.mkdir(exist_ok=True)
@@ -146,13 +152,13 @@ def payload_study(out_dir, fmu_dir, payloads=PAYLOADS, theta2=PAYLOAD_THETA2, st
         f"bare arm), {step:g} deg step of both joints at theta10 = 0, {len(rows)} cases (sweep.csv).",
         "",
         "The payload at which the linearised loop goes unstable (the largest real part of its poles crosses",
-        "zero; bisection up to 100 kg):",
+        f"zero; bisection up to {TABLE_II_1.max_payload:g} kg, the largest payload the arm model takes):",
         "",
         "| theta20 [deg] | unstable from [kg] |",
         "| --- | --- |",
     ]
     for angle, mass in thresholds.items():
-        lines.append(f"| {angle:g} | {'stable up to 100' if mass is None else f'{mass:.3g}'} |")
+        lines.append(f"| {angle:g} | {f'stable up to {TABLE_II_1.max_payload:g}' if mass is None else f'{mass:.3g}'} |")
     lines += ["", "The co-simulated loops (linear and nonlinear arm with the payload); `margin` is the largest real part",
               "of the linearised loop's poles [1/s] (stable when negative):", "",
               "| theta20 [deg] | payload [kg] | margin [1/s] | nl PO [deg] | nl ST [s] | max err [deg] | slip | stable |",

@@ -10,33 +10,50 @@ and more: ``max_tau`` [N.m], ``max_dtheta_e`` [deg(el)], ``stable`` and the reas
 :func:`run_sweep` runs the cases on a ``dask.distributed`` cluster -- a local one, one worker process
 per core (each process has its own pythonfmu interpreter), or an existing scheduler -- and writes
 each finished case at once (``cases/<key>.json``, then ``sweep.csv``): a sweep that was killed, run
-again over the same folder, does only what is missing, also when the grid was widened. A case that
-fails (the loop diverges, an FMU refuses its inputs) is recorded with its reason and the sweep goes
-on; a worker that dies is replaced and its case retried on another (Dask's own retry), then recorded
-as failed.
+again over the same folder, does only what is missing, also when the grid was widened. A stored case
+is reused only if it was computed from the same inputs -- the case's settings, the stop time, the
+FMUs' identity (GUID and SHA-256 of each .fmu the case uses) and the result format
+(:data:`RESULT_VERSION`); anything else is computed again, and a case file that is not what its key
+says (truncated, not the schema, another case's result) is named in a warning and computed again.
+A case that fails (the loop diverges, an FMU refuses its inputs) is recorded with its reason and the
+sweep goes on; a worker that dies is replaced and its case retried on another (Dask's own retry),
+then recorded as failed; ``retry_failed`` runs recorded failures again.
 """
+import contextlib
 import csv
 import dataclasses
 import hashlib
 import json
+import logging
 import math
+import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Tuple
 
 from controller_fmu import THESIS_POLES
+from controller_fmu.digital import ARM_SAMPLE_PERIODS
 from cosim.errors import CoSimulationError, InputError
+from cosim.fmi.identity import fmu_identity
+from plant_fmu.parameters import TABLE_II_1
 
 from .cases import STOP_TIME, Case
-from .experiments import simulate_case
+from .experiments import sample_period_of, simulate_case
 from .metrics import table_v8_record
+from .stored import plain as _plain
+from .stored import read_json, warn_bad_file, write_json
 
 __all__ = [
     "GRID_PARAMETERS",
     "RESULT_COLUMNS",
+    "RESULT_VERSION",
+    "MAX_CASES",
+    "MIN_COMM_STEP",
     "SweepCase",
+    "grid_size",
     "parse_values",
     "sweep_cases",
     "sweep_row",
@@ -52,6 +69,22 @@ RESULT_COLUMNS = ("lin_po", "lin_st", "nl_po", "nl_st", "max_err", "slip", "max_
                   "reason")
 #: A nonlinear response that ends further than this from its command did not settle: unstable [deg].
 SETTLE_LIMIT_DEG = 1.0
+#: Version of the case files' format (``cases/<key>.json``); a file of another version is computed again.
+RESULT_VERSION = 2
+_CASE_FORMAT = "armcosim-sweep-case"
+#: The most cases one sweep takes (counted from the value lists before any case is built): 100000
+#: cases of 15 s take about 3 days on two workers (ESTIMATED_WALL_PER_SECOND).
+MAX_CASES = 100_000
+#: The smallest communication step a sweep takes [s] (the master's refined start begins at 1e-5 s;
+#: 15 s at 1e-6 s are already 15 million steps per run).
+MIN_COMM_STEP = 1e-6
+#: Wall time per simulated second of one case (its linear and nonlinear run) on one worker [s]:
+#: ``python benchmarks/bench_sweep.py`` measured 22.5 cases of 15 s per minute and worker.
+ESTIMATED_WALL_PER_SECOND = 60.0 / 22.5 / 15.0
+#: The FMUs a case runs, by its controller.
+_CASE_FMUS = {"continuous": ("PlanarArm", "PlanarArmLinear", "PolePlacementController"),
+              "digital": ("PlanarArm", "PlanarArmLinear", "DigitalPolePlacementController")}
+_NUMBER_COLUMNS = tuple(name for name in RESULT_COLUMNS if name not in ("slip", "stable", "reason"))
 
 
 class SweepError(InputError):
@@ -84,9 +117,13 @@ def parse_values(text, flag, kind=float):
             raise SweepError(f"{flag}: {text!r} is not start:stop:step of numbers") from error
         if not (math.isfinite(start) and math.isfinite(stop) and math.isfinite(step) and step > 0 and stop >= start):
             raise SweepError(f"{flag}: start:stop:step needs finite numbers with step > 0 and stop >= start; got {text!r}")
-        count = int(math.floor((stop - start) / step + 1e-9)) + 1
+        count = math.floor((stop - start) / step + 1e-9) + 1
+        if count > MAX_CASES:
+            raise SweepError(f"{flag}: {text} has {count:.6g} values; a sweep takes at most {MAX_CASES} cases")
         return [round(start + k * step, 12) for k in range(count)]
     values = []
+    if text.count(",") >= MAX_CASES:
+        raise SweepError(f"{flag}: {text.count(',') + 1} values; a sweep takes at most {MAX_CASES} cases")
     for token in (t.strip() for t in text.split(",")):
         if not token:
             raise SweepError(f"{flag}: empty value in {text!r}")
@@ -134,16 +171,6 @@ class SweepCase:
                 Case(f"sweep_{self.key()}_nonlinear", plant="nonlinear", **common))
 
 
-def _plain(value):
-    if isinstance(value, complex):
-        return [value.real, value.imag]
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    return value
-
-
 def sweep_cases(theta1=(0.0,), theta2=(0.0,), step1=(10.0,), step2=None, payload=(0.0,), poles=(THESIS_POLES,),
                 comm_step=(None,), controller=("continuous",), sample_period=(None,)):
     """Every combination of the value lists, as :class:`SweepCase` (``step2=None``: equal steps).
@@ -154,16 +181,26 @@ def sweep_cases(theta1=(0.0,), theta2=(0.0,), step1=(10.0,), step2=None, payload
         For values a case cannot take (every problem listed).
     """
     problems = []
-    if any(p < 0 for p in payload):
-        problems.append(f"--payload must be >= 0 kg; got {list(payload)}")
+    bad_payloads = [m for m in payload if not _valid_payload(m)]
+    if bad_payloads:
+        problems.append(f"--payload must be >= 0 kg and at most {TABLE_II_1.max_payload:g} kg (10 times the "
+                        f"arm's own mass, plant_fmu.parameters); got {bad_payloads}")
     if any(c not in ("continuous", "digital") for c in controller):
         problems.append(f"--controller must be continuous or digital; got {list(controller)}")
-    if any(h is not None and not h > 0 for h in comm_step):
-        problems.append(f"--comm-step must be > 0 s; got {list(comm_step)}")
-    if any(T is not None and not T > 0 for T in sample_period):
-        problems.append(f"--sample-period must be > 0 s; got {list(sample_period)}")
+    if any(h is not None and not (math.isfinite(h) and h >= MIN_COMM_STEP) for h in comm_step):
+        problems.append(f"--comm-step must be >= {MIN_COMM_STEP:g} s; got {list(comm_step)}")
+    low, high = ARM_SAMPLE_PERIODS
+    if any(T is not None and not (low <= T <= high) for T in sample_period):
+        problems.append(f"--sample-period must lie in [{low:g}, {high:g}] s (the arm's digital design); "
+                        f"got {list(sample_period)}")
+    elif "digital" in controller:
+        problems += comm_step_problems(comm_step, [T for T in sample_period if T is not None])
     if any(len(p) != 6 for p in poles):
         problems.append("--poles: every set needs six poles")
+    size = grid_size(theta1, theta2, step1, step2, payload, poles, comm_step, controller, sample_period)
+    if size > MAX_CASES:
+        problems.append(f"the grid has {size} cases; a sweep takes at most {MAX_CASES} (split it, or use coarser "
+                        "steps)")
     if problems:
         raise SweepError(problems)
     cases = []
@@ -180,6 +217,43 @@ def sweep_cases(theta1=(0.0,), theta2=(0.0,), step1=(10.0,), step2=None, payload
                                     cases.append(SweepCase(t1, t2, s1, s2, m, tuple(complex(x) for x in p), h, c,
                                                            T if c == "digital" else None))
     return list(dict.fromkeys(cases))  # a continuous case does not repeat for every sample period
+
+
+def grid_size(theta1=(0.0,), theta2=(0.0,), step1=(10.0,), step2=None, payload=(0.0,), poles=(THESIS_POLES,),
+              comm_step=(None,), controller=("continuous",), sample_period=(None,)):
+    """The number of cases of :func:`sweep_cases` with these value lists (at most; repeated values
+    count once in the grid), from the lists' lengths, without building a case.
+
+    Examples
+    --------
+    >>> grid_size(theta2=range(360), step1=range(60))
+    21600
+    """
+    steps = len(step1) if step2 is None else len(step1) * len(step2)
+    controllers = sum(len(sample_period) if c == "digital" else 1 for c in set(controller))
+    return len(theta1) * len(theta2) * steps * len(payload) * len(poles) * controllers * len(comm_step)
+
+
+def comm_step_problems(comm_steps, sample_periods):
+    """Problems of a digital case's communication steps: each must be T/k for a whole k >= 1."""
+    problems = []
+    for h in comm_steps:
+        for T in sample_periods:
+            if h is None:
+                continue
+            k = round(T / h)
+            if not (k >= 1 and abs(k * h - T) <= 1e-9 * T):
+                problems.append(f"--comm-step {h:g} s does not divide --sample-period {T:g} s: a digital case "
+                                f"steps T/k for a whole k >= 1 (e.g. {T:g} or {T / 2:g} s)")
+    return problems
+
+
+def _valid_payload(mass):
+    try:
+        TABLE_II_1.replace(payload=mass)
+    except ValueError:
+        return False
+    return True
 
 
 def sweep_row(case, fmu_dir, stop_time=STOP_TIME):
@@ -206,13 +280,14 @@ def sweep_row(case, fmu_dir, stop_time=STOP_TIME):
     stable = final <= SETTLE_LIMIT_DEG
     row["stable"] = "Y" if stable else "N"
     row["reason"] = "" if stable else f"ends {final:.3g} deg from its command at t = {stop_time:g} s"
+    row["failed"] = False
     return row
 
 
 def _failed_row(case, reason):
     """The row of a case that did not run to the end: no numbers, ``stable`` N and the reason."""
     return {"key": case.key(), **_plain(dataclasses.asdict(case)), **{name: math.nan for name in RESULT_COLUMNS},
-            "slip": "-", "stable": "N", "reason": reason}
+            "slip": "-", "stable": "N", "reason": reason, "failed": True}
 
 
 def _columns(cases, swept):
@@ -241,7 +316,8 @@ def _write_csv(path, columns, rows):
     partial.replace(path)
 
 
-def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, progress=True, stop_time=STOP_TIME):
+def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, progress=True, stop_time=STOP_TIME,
+              retry_failed=False):
     """Run the cases on Dask, writing each finished case at once; resume what is already done.
 
     Parameters
@@ -256,34 +332,81 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
     scheduler : str, optional
         ``tcp://HOST:PORT`` of a running scheduler; default a local cluster.
     workers : int, optional
-        Worker processes of the local cluster (default: one per core).
+        Worker processes of the local cluster (default: one per core), >= 1.
     progress : bool
-        A progress bar on standard error.
+        The plan (cases stored, to compute, a time estimate) and a progress bar on standard error.
+    stop_time : float
+        Simulated time of every run [s], finite and > 0.
+    retry_failed : bool
+        Run the cases stored as failed (a run that did not reach the end) again.
 
     Returns
     -------
     list of dict
         The rows, in the order of ``cases``.
+
+    Raises
+    ------
+    SweepError
+        Bad options (every problem listed), or digital cases whose communication step does not
+        divide the controller FMU's own sample period.
+    cosim.fmi.identity.FmuFileError
+        An FMU in ``fmu_dir`` that is missing or not a readable FMU (before any case runs).
+
+    Warns
+    -----
+    cosim.thesis.stored.ResultFileWarning
+        For every stored case file that is not what its key says; the case is computed again.
     """
+    problems = []
+    if not (isinstance(stop_time, (int, float)) and math.isfinite(stop_time) and stop_time > 0):
+        problems.append(f"--stop-time must be a finite number > 0 s; got {stop_time!r}")
+    if workers is not None and not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
+        problems.append(f"--workers must be a whole number >= 1; got {workers!r}")
+    if problems:
+        raise SweepError(problems)
+    fmu_dir = Path(fmu_dir)
+    needed = sorted({name for case in cases for name in _CASE_FMUS[case.controller]})
+    identities = {name: fmu_identity(fmu_dir / f"{name}.fmu") for name in needed}
+    if any(case.controller == "digital" and case.sample_period is None for case in cases):
+        default = sample_period_of(fmu_dir / "DigitalPolePlacementController.fmu")
+        problems = comm_step_problems(sorted({c.comm_step for c in cases if c.controller == "digital"}, key=str),
+                                      [default])
+        if problems:
+            raise SweepError([p + " (the controller FMU's default sample period)" for p in problems])
+
     from dask.distributed import Client, LocalCluster, as_completed  # optional at import: only sweeps need it
 
     out_dir = Path(out_dir)
     (out_dir / "cases").mkdir(parents=True, exist_ok=True)
     done = {}
+    recomputed = {}  # why stored cases are computed again -> count
     for case in cases:
-        path = out_dir / "cases" / f"{case.key()}.json"
-        if path.exists():
-            done[case.key()] = json.loads(path.read_text())
-    missing = [case for case in cases if case.key() not in done]
+        key = case.key()
+        path = out_dir / "cases" / f"{key}.json"
+        if key in done or not path.exists():
+            continue
+        inputs = _inputs(case, stop_time, identities)
+        row, why = _stored_row(path, case, inputs)
+        if row is None:
+            recomputed[why] = recomputed.get(why, 0) + 1
+        elif row["failed"] and retry_failed:
+            recomputed["a failure, retried"] = recomputed.get("a failure, retried", 0) + 1
+        else:
+            done[key] = row
+    missing = list({case.key(): case for case in cases if case.key() not in done}.values())
     columns = _columns(cases, swept)
     csv_path = out_dir / "sweep.csv"
     started = time.perf_counter()
     if missing:
         cluster = None
         if scheduler is None:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+            with _interrupts_ignored():  # the worker processes inherit it: Ctrl-C is this process' to handle
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
         client = Client(scheduler or cluster)
         try:
+            if progress:
+                _print_plan(cases, missing, recomputed, stop_time, len(client.scheduler_info()["workers"]))
             futures = [client.submit(sweep_row, case, str(fmu_dir), stop_time, key=f"sweep-{case.key()}", pure=False)
                        for case in missing]
             by_future = dict(zip(futures, missing))
@@ -298,13 +421,24 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
                         row = future.result()
                     except Exception as error:  # noqa: BLE001 - a lost worker or a bug: recorded, the sweep goes on
                         row = _failed_row(case, f"{type(error).__name__}: {error}")
-                    (out_dir / "cases" / f"{case.key()}.json.partial").write_text(json.dumps(row))
-                    (out_dir / "cases" / f"{case.key()}.json.partial").replace(out_dir / "cases" / f"{case.key()}.json")
+                    write_json(out_dir / "cases" / f"{case.key()}.json",
+                               {"format": _CASE_FORMAT, "version": RESULT_VERSION, "key": case.key(),
+                                "inputs": _inputs(case, stop_time, identities), "row": row})
                     done[case.key()] = row
                     writer.writerow(_csv_row(row, columns))
                     handle.flush()
                     if progress:
                         _progress(count, len(missing), len(cases) - len(missing), started)
+        except KeyboardInterrupt:
+            # every finished case is stored; the cluster stops with the cases it was running, which
+            # distributed reports at length: nothing of it is news
+            logging.getLogger("distributed").setLevel(logging.CRITICAL)
+            if progress:
+                print(file=sys.stderr)
+            if cluster is not None:
+                with contextlib.suppress(OSError, TimeoutError):
+                    client.run(_quiet_distributed_logs)
+            raise
         finally:
             client.close()
             if cluster is not None:
@@ -314,6 +448,96 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
     rows = [done[case.key()] for case in cases]
     _write_csv(csv_path, columns, rows)
     return rows
+
+
+@contextlib.contextmanager
+def _interrupts_ignored():
+    """SIGINT ignored while worker processes are started (they inherit it): a Ctrl-C in a terminal
+    reaches the whole process group, and only this process should handle it (it stops the cluster)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _quiet_distributed_logs():
+    """(Run in a worker of our own cluster when a sweep is interrupted: its cancelled case is not news.)"""
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+
+
+def _inputs(case, stop_time, identities):
+    """Everything a case's result depends on besides the code: its settings, the stop time, its FMUs."""
+    return {"case": _plain(dataclasses.asdict(case)), "stop_time": float(stop_time),
+            "fmus": {name: identities[name] for name in _CASE_FMUS[case.controller]}}
+
+
+def _stored_row(path, case, inputs):
+    """The row stored in ``path`` if it is this case's, computed from ``inputs``: (row, None); else
+    (None, why it is computed again). A file that is not what its key says is warned about."""
+    data, problem = read_json(path)
+    if problem is None:
+        if isinstance(data, dict) and "format" not in data and data.get("key") == case.key() and "reason" in data:
+            return None, "written by an older armcosim (a bare row, result format 1)"
+        problem = _case_file_problem(data, case)
+    if problem is not None:
+        warn_bad_file(path, problem)
+        return None, "an unusable file (warned above)"
+    if data["version"] != RESULT_VERSION:
+        return None, f"of result format {data['version']!r}, not {RESULT_VERSION}"
+    if data["inputs"]["stop_time"] != inputs["stop_time"]:
+        return None, f"computed with another stop time (not {inputs['stop_time']:g} s)"
+    if data["inputs"]["fmus"] != inputs["fmus"]:
+        return None, "computed with other FMUs (GUID or content)"
+    if data["inputs"] != inputs:
+        return None, "computed from other inputs"
+    return data["row"], None
+
+
+def _case_file_problem(data, case):
+    """What is wrong with a case file's content for ``case`` (None if nothing): its schema and key."""
+    if not isinstance(data, dict):
+        return f"holds {type(data).__name__} {json.dumps(data)[:40]}, not a case object"
+    expected = {"format", "version", "key", "inputs", "row"}
+    if set(data) != expected or data["format"] != _CASE_FORMAT:
+        return (f"is not a sweep case file (entries {', '.join(sorted(map(str, data))) or 'none'}; expected "
+                f"{', '.join(sorted(expected))} with format {_CASE_FORMAT})")
+    key, plain = case.key(), _plain(dataclasses.asdict(case))
+    inputs, row = data["inputs"], data["row"]
+    if data["key"] != key:
+        return f"holds the result of case {data['key']!r}, not of {key!r}"
+    if not (isinstance(inputs, dict) and set(inputs) == {"case", "stop_time", "fmus"}
+            and isinstance(inputs["fmus"], dict) and isinstance(inputs["stop_time"], (int, float))):
+        return "has no valid inputs entry (case, stop_time, fmus)"
+    if inputs["case"] != plain:
+        return f"holds another case's result ({inputs['case']!r})"
+    needed = ("key", *plain, *RESULT_COLUMNS, "failed")
+    if not isinstance(row, dict) or any(name not in row for name in needed):
+        missing = [name for name in needed if not isinstance(row, dict) or name not in row]
+        return f"has a row without {', '.join(missing)}"
+    if row["key"] != key or any(row[name] != value for name, value in plain.items()):
+        return "has a row of another case"
+    bad = [name for name in _NUMBER_COLUMNS if type(row[name]) not in (int, float)]
+    if bad or row["slip"] not in ("Y", "N", "-") or row["stable"] not in ("Y", "N") \
+            or not isinstance(row["reason"], str) or type(row["failed"]) is not bool:
+        return f"has a row whose values are not of the schema ({', '.join(bad) or 'slip, stable, reason or failed'})"
+    return None
+
+
+def _print_plan(cases, missing, recomputed, stop_time, workers):
+    """The plan on standard error: cases stored and reused, to compute (and why), a time estimate."""
+    reused = len({case.key() for case in cases}) - len(missing)
+    seconds = len(missing) * stop_time * ESTIMATED_WALL_PER_SECOND / max(workers, 1)
+    estimate = (f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60.0:.0f} min" if seconds < 7200
+                else f"{seconds / 3600.0:.1f} h")
+    print(f"sweep: {len(missing)} of {reused + len(missing)} cases to compute ({reused} stored and reused), about "
+          f"{estimate} on {workers} worker{'s' if workers != 1 else ''} ({ESTIMATED_WALL_PER_SECOND:.2f} s of wall "
+          f"per simulated second of a case)", file=sys.stderr)
+    for why, count in recomputed.items():
+        print(f"sweep: {count} stored case{'s' if count != 1 else ''} computed again: {why}", file=sys.stderr)
 
 
 def _progress(count, total, resumed, started):

@@ -89,7 +89,7 @@ def test_a_failing_case_is_recorded_and_the_sweep_goes_on(fmu_paths, tmp_path):
                      stop_time=STOP)
     assert [row["stable"] for row in rows] == ["Y", "N"]
     assert "must be finite" in rows[1]["reason"] or "diverge" in rows[1]["reason"], rows[1]["reason"]
-    assert json.loads((tmp_path / "cases" / f"{cases[1].key()}.json").read_text())["stable"] == "N"
+    assert json.loads((tmp_path / "cases" / f"{cases[1].key()}.json").read_text())["row"]["stable"] == "N"
 
 
 def _free_port():
