@@ -119,7 +119,7 @@ def parse_values(text, flag, kind=float):
             raise SweepError(f"{flag}: start:stop:step needs finite numbers with step > 0 and stop >= start; got {text!r}")
         count = math.floor((stop - start) / step + 1e-9) + 1
         if count > MAX_CASES:
-            raise SweepError(f"{flag}: {text} has {count:.6g} values; a sweep takes at most {MAX_CASES} cases")
+            raise SweepError(f"{flag}: {text} has {count} values; a sweep takes at most {MAX_CASES} cases")
         return [round(start + k * step, 12) for k in range(count)]
     values = []
     if text.count(",") >= MAX_CASES:

@@ -1,11 +1,14 @@
 """cosim.thesis.sweep and ``armcosim sweep``: the grid, a row against the single-case run, resume, and a
 Dask scheduler with workers started here on loopback."""
+import hashlib
 import json
 import math
+import shutil
 import socket
 import subprocess
 import sys
 import time
+import zipfile
 
 import pytest
 
@@ -13,7 +16,9 @@ from cosim.cli import _sweep_grid, build_parser
 from cosim.thesis.cases import Case
 from cosim.thesis.experiments import simulate_case
 from cosim.thesis.metrics import table_v8_record
-from cosim.thesis.sweep import SweepCase, SweepError, parse_values, run_sweep, sweep_cases, sweep_row
+from cosim.fmi.identity import FmuFileError
+from cosim.thesis.stored import ResultFileWarning
+from cosim.thesis.sweep import SweepCase, SweepError, grid_size, parse_values, run_sweep, sweep_cases, sweep_row
 
 STOP = 3.0  # s: long enough for the transient's metrics to differ between cases, short for the tests
 
@@ -134,3 +139,126 @@ def test_a_scheduler_and_workers_on_loopback_give_the_local_numbers(fmu_paths, t
             process.terminate()
         for process in (workers, scheduler):
             process.wait(timeout=30)
+
+
+# -- results reused only when they came from the same inputs; bad case files; bad input -------------------
+
+
+@pytest.fixture(scope="module")
+def scheduler():
+    """One local Dask cluster (one worker process) for the storage tests."""
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        yield cluster.scheduler_address
+
+
+def _case_file(folder, case):
+    return folder / "cases" / f"{case.key()}.json"
+
+
+def test_a_stored_case_is_reused_only_for_the_same_stop_time_and_fmus(fmu_paths, tmp_path, scheduler):
+    """A row computed with --stop-time 1 is not reused by a 3 s sweep; a changed FMU file (same GUID,
+    other bytes) makes every case that runs it be computed again."""
+    fmu_dir = tmp_path / "fmus"
+    shutil.copytree(fmu_paths["PlanarArm"].parent, fmu_dir)
+    case = SweepCase(0.0, 0.0, 10.0, 10.0)
+    short = run_sweep([case], tmp_path / "out", fmu_dir, scheduler=scheduler, progress=False, stop_time=1.0)
+    stamp = _case_file(tmp_path / "out", case).stat().st_mtime_ns
+    again = run_sweep([case], tmp_path / "out", fmu_dir, scheduler=scheduler, progress=False, stop_time=1.0)
+    assert again == short and _case_file(tmp_path / "out", case).stat().st_mtime_ns == stamp  # reused
+    longer = run_sweep([case], tmp_path / "out", fmu_dir, scheduler=scheduler, progress=False, stop_time=STOP)
+    assert longer == [sweep_row(case, fmu_dir, STOP)] != short  # computed again, at 3 s
+    assert json.loads(_case_file(tmp_path / "out", case).read_text())["inputs"]["stop_time"] == STOP
+    stamp = _case_file(tmp_path / "out", case).stat().st_mtime_ns
+    with zipfile.ZipFile(fmu_dir / "PlanarArmLinear.fmu", "a") as archive:  # same model, other bytes
+        archive.writestr("documentation/note.txt", "changed")
+    run_sweep([case], tmp_path / "out", fmu_dir, scheduler=scheduler, progress=False, stop_time=STOP)
+    stored = json.loads(_case_file(tmp_path / "out", case).read_text())
+    assert _case_file(tmp_path / "out", case).stat().st_mtime_ns != stamp
+    assert stored["inputs"]["fmus"]["PlanarArmLinear"]["sha256"] == \
+        hashlib.sha256((fmu_dir / "PlanarArmLinear.fmu").read_bytes()).hexdigest()
+
+
+def test_recorded_failures_are_run_again_only_with_retry_failed(fmu_paths, tmp_path, scheduler):
+    fmu_dir = fmu_paths["PlanarArm"].parent
+    cases = sweep_cases(comm_step=(5e-4, 2e-3))  # 2 ms diverges: a recorded failure
+    rows = run_sweep(cases, tmp_path, fmu_dir, swept={"comm_step"}, scheduler=scheduler, progress=False,
+                     stop_time=STOP)
+    assert [row["failed"] for row in rows] == [False, True]
+    stamps = [_case_file(tmp_path, case).stat().st_mtime_ns for case in cases]
+    run_sweep(cases, tmp_path, fmu_dir, swept={"comm_step"}, scheduler=scheduler, progress=False, stop_time=STOP)
+    assert [_case_file(tmp_path, case).stat().st_mtime_ns for case in cases] == stamps
+    retried = run_sweep(cases, tmp_path, fmu_dir, swept={"comm_step"}, scheduler=scheduler, progress=False,
+                        stop_time=STOP, retry_failed=True)
+    after = [_case_file(tmp_path, case).stat().st_mtime_ns for case in cases]
+    assert after[0] == stamps[0] and after[1] != stamps[1]
+    assert retried[1]["failed"] and retried[1]["reason"] == rows[1]["reason"]
+
+
+CORRUPTIONS = {
+    "truncated": lambda text, other: text[: len(text) // 2],
+    "empty object": lambda text, other: "{}",
+    "null": lambda text, other: "null",
+    "a list": lambda text, other: "[1, 2]",
+    "another case's file": lambda text, other: other,
+    "a row edited": lambda text, other: json.dumps({**json.loads(text), "row": {**json.loads(text)["row"],
+                                                                               "slip": "maybe"}}),
+    "the key edited": lambda text, other: json.dumps({**json.loads(text), "key": json.loads(other)["key"]}),
+}
+
+
+@pytest.mark.parametrize("corruption", list(CORRUPTIONS))
+def test_a_corrupt_case_file_is_named_in_a_warning_and_computed_again(fmu_paths, tmp_path, scheduler, corruption):
+    fmu_dir = fmu_paths["PlanarArm"].parent
+    cases = sweep_cases(theta2=(0.0, 90.0))
+    rows = run_sweep(cases, tmp_path, fmu_dir, swept={"theta2"}, scheduler=scheduler, progress=False, stop_time=1.0)
+    first, second = (_case_file(tmp_path, case) for case in cases)
+    first.write_text(CORRUPTIONS[corruption](first.read_text(), second.read_text()))
+    with pytest.warns(ResultFileWarning) as caught:
+        again = run_sweep(cases, tmp_path, fmu_dir, swept={"theta2"}, scheduler=scheduler, progress=False,
+                          stop_time=1.0)
+    messages = [str(w.message) for w in caught if issubclass(w.category, ResultFileWarning)]
+    assert len(messages) == 1 and messages[0].startswith(str(first)) and "\n" not in messages[0]
+    assert again == rows  # computed again: the same numbers, each case once
+    lines = (tmp_path / "sweep.csv").read_text().splitlines()
+    assert [line.split(",")[1] for line in lines[1:]] == ["0.0", "90.0"]
+
+
+def test_grids_are_counted_before_they_are_built():
+    with pytest.raises(SweepError, match="1000001 values"):
+        parse_values("0:1:1e-6", "--theta2")
+    with pytest.raises(SweepError, match="has 1000000000001 values; a sweep takes at most 100000"):
+        parse_values("0:1:1e-12", "--theta2")
+    assert grid_size(theta1=range(1000), theta2=range(1000)) == 1_000_000
+    with pytest.raises(SweepError, match="the grid has 1000000 cases; a sweep takes at most 100000"):
+        sweep_cases(theta1=tuple(range(1000)), theta2=tuple(range(1000)))
+    assert grid_size(theta2=range(360), step1=range(1, 61)) == len(sweep_cases(
+        theta2=tuple(float(a) for a in range(360)), step1=tuple(float(s) for s in range(1, 61)))) == 21600
+
+
+def test_bad_options_are_refused_before_any_case_runs(fmu_paths, tmp_path):
+    fmu_dir = fmu_paths["PlanarArm"].parent
+    for workers in (0, -1):
+        with pytest.raises(SweepError, match="--workers must be a whole number >= 1"):
+            run_sweep(sweep_cases(), tmp_path, fmu_dir, workers=workers, progress=False)
+    for stop in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(SweepError, match="--stop-time must be a finite number > 0"):
+            run_sweep(sweep_cases(), tmp_path, fmu_dir, stop_time=stop, progress=False)
+    with pytest.raises(SweepError, match="--comm-step 0.0003 s does not divide --sample-period 0.001 s"):
+        sweep_cases(controller=("digital",), comm_step=(3e-4, 5e-4), sample_period=(1e-3,))
+    with pytest.raises(SweepError, match="--payload must be >= 0 kg and at most 81.56 kg"):
+        sweep_cases(payload=(0.0, 1e9))
+    with pytest.raises(SweepError, match="--sample-period must lie in"):
+        sweep_cases(controller=("digital",), sample_period=(1e-300,))
+    with pytest.raises(SweepError, match="--comm-step must be >= 1e-06 s"):
+        sweep_cases(comm_step=(1e-300,))
+    assert not list(tmp_path.iterdir())  # nothing was started
+
+
+def test_a_broken_fmu_is_refused_before_any_case_runs(fmu_paths, tmp_path):
+    fmu_dir = tmp_path / "fmus"
+    shutil.copytree(fmu_paths["PlanarArm"].parent, fmu_dir)
+    (fmu_dir / "PlanarArm.fmu").write_bytes(b"not a zip")
+    with pytest.raises(FmuFileError, match="PlanarArm.fmu: not a readable FMU archive"):
+        run_sweep(sweep_cases(), tmp_path / "out", fmu_dir, progress=False)
