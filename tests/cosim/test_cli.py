@@ -1,7 +1,12 @@
 """`armcosim design` end to end: table layout, JSON keys, one-line errors."""
 import json
+import os
+import shutil
+import signal
 import subprocess
 import sys
+import time
+import zipfile
 
 import pytest
 
@@ -54,3 +59,112 @@ def test_bad_input_exits_non_zero_with_one_line(arguments, fragment):
     assert fragment in result.stderr
     assert "Traceback" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+# -- bad input of the other commands: one line naming the flag, exit 2, nothing started ------------------
+
+
+def _main(capsys, *arguments):
+    """``armcosim ARGUMENTS`` in this process: (exit status, standard error)."""
+    try:
+        code = main(list(arguments))
+    except SystemExit as exit:  # argparse's refusals
+        code = exit.code
+    return code, capsys.readouterr().err
+
+
+def _broken_fmus(folder, good):
+    """A corrupt .fmu of each kind: random bytes, no modelDescription.xml, broken XML, a truncated zip."""
+    folder.mkdir()
+    paths = {"random bytes": folder / "random.fmu", "no model description": folder / "empty.fmu",
+             "broken XML": folder / "xml.fmu", "truncated zip": folder / "truncated.fmu"}
+    paths["random bytes"].write_bytes(bytes(range(256)) * 40)
+    with zipfile.ZipFile(paths["no model description"], "w") as archive:
+        archive.writestr("resources/readme.txt", "no model description here")
+    with zipfile.ZipFile(paths["broken XML"], "w") as archive:
+        archive.writestr("modelDescription.xml", "<fmiModelDescription fmiVersion='2.0' guid='x'><CoSim")
+    data = good.read_bytes()
+    paths["truncated zip"].write_bytes(data[: len(data) // 2])
+    return paths
+
+
+@pytest.mark.parametrize("kind", ["random bytes", "no model description", "broken XML", "truncated zip"])
+@pytest.mark.parametrize("flag", ["--plant", "--controller"])
+def test_a_corrupt_fmu_is_refused_in_one_line_naming_the_flag_and_the_file(fmu_paths, tmp_path, capsys, flag, kind):
+    path = _broken_fmus(tmp_path / "broken", fmu_paths["PlanarArm"])[kind]
+    code, stderr = _main(capsys, "simulate", "--step", "10", "--stop-time", "0.1", flag, str(path),
+                         "--fmu-dir", str(fmu_paths["PlanarArm"].parent))
+    assert code == 2, stderr
+    assert f"error: {flag}: {path}" in stderr and len(stderr.strip().splitlines()) == 1
+
+
+def test_a_corrupt_fmu_in_the_fmu_dir_is_refused(fmu_paths, tmp_path):
+    fmu_dir = tmp_path / "fmus"
+    shutil.copytree(fmu_paths["PlanarArm"].parent, fmu_dir)
+    (fmu_dir / "PolePlacementController.fmu").write_bytes(b"PK\x03\x04 truncated")
+    result = run("sweep", "--stop-time", "1", "--out", str(tmp_path / "out"), "--fmu-dir", str(fmu_dir))
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert f"--fmu-dir: {fmu_dir / 'PolePlacementController.fmu'}: not a readable FMU archive" in result.stderr
+    assert not (tmp_path / "out" / "cases").exists()
+
+
+@pytest.mark.parametrize(
+    "arguments, fragments",
+    [
+        (["sweep", "--workers", "0"], ["--workers must be a whole number >= 1; got 0"]),
+        (["sweep", "--workers=-1", "--stop-time", "0"], ["--workers must be", "--stop-time must be > 0 s; got 0"]),
+        (["sweep", "--stop-time=-1"], ["--stop-time must be > 0 s; got -1"]),
+        (["sweep", "--stop-time", "nan"], ["--stop-time needs a finite number"]),
+        (["sweep", "--stop-time", "inf"], ["--stop-time needs a finite number"]),
+        (["sweep", "--theta2=0:1:1e-12"], ["--theta2: 0:1:1e-12 has 1000000000001 values; a sweep takes at most 100000"]),
+        (["sweep", "--theta1=0:999:1", "--theta2=0:999:1"], ["the grid has 1000000 cases; a sweep takes at most 100000"]),
+        (["sweep", "--controller", "digital", "--comm-step", "3e-4"], ["--comm-step 0.0003 s does not divide"]),
+        (["sweep", "--payload=1e9"], ["--payload must be >= 0 kg and at most 81.56 kg"]),
+        (["sweep", "--comm-step", "1e-300"], ["--comm-step must be >= 1e-06 s"]),
+        (["sweep", "--controller", "digital", "--sample-period", "1e-300"], ["--sample-period must lie in [1e-05, 1] s"]),
+        (["envelope", "--workers", "0"], ["--workers must be a whole number >= 1"]),
+        (["envelope", "--stop-time", "0", "--theta2=0:1:1e-12"], ["--stop-time must be > 0 s", "1000000000001 values"]),
+        (["payload", "--workers=-1"], ["--workers must be a whole number >= 1"]),
+        (["payload", "--payload=1e9"], ["--payload must be >= 0 kg and at most 81.56 kg"]),
+        (["payload", "--stop-time=-1"], ["--stop-time must be > 0 s"]),
+        (["reproduce", "--workers", "0"], ["--workers must be a whole number >= 1"]),
+        (["export-c", "--sample-period", "1e-300"], ["--sample-period must lie in [1e-05, 1] s"]),
+        (["export-c", "--sample-period", "-1"], ["--sample-period must lie in [1e-05, 1] s"]),
+        (["simulate", "--step", "10", "--comm-step", "1e-300"], ["--comm-step must be >= 1e-06 s"]),
+        (["simulate", "--step", "10", "--controller", "digital", "--sample-period", "1e-300"],
+         ["--sample-period must lie in [1e-05, 1] s"]),
+        (["simulate", "--step", "10", "--stop-time", "0", "--output-interval", "-1"],
+         ["--stop-time must be > 0 s", "--output-interval must be > 0 s"]),
+    ],
+)
+def test_bad_numbers_are_refused_in_one_line_before_anything_runs(tmp_path, capsys, arguments, fragments):
+    code, stderr = _main(capsys, *arguments, "--out", str(tmp_path / "out"))
+    assert code == 2, stderr
+    for fragment in fragments:
+        assert fragment in stderr
+    assert len(stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").rglob("*.json"))
+
+
+def test_ctrl_c_stops_a_sweep_without_a_traceback_and_a_rerun_resumes(fmu_paths, tmp_path):
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "cosim", "sweep", "--theta2=0,30,60", "--stop-time", "1", "--workers",
+               "1", "--out", str(out), "--fmu-dir", str(fmu_paths["PlanarArm"].parent)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)  # its own process group, as a terminal's job
+    deadline = time.monotonic() + 120
+    while not list(out.glob("cases/*.json")):
+        assert time.monotonic() < deadline and process.poll() is None, process.communicate()
+        time.sleep(0.1)
+    os.killpg(process.pid, signal.SIGINT)  # Ctrl-C: the whole group, the Dask workers included
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130
+    assert stderr.strip().splitlines()[-1] == "armcosim sweep: interrupted; rerun to resume"
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
+    done = {path: path.stat().st_mtime_ns for path in out.glob("cases/*.json")}
+    assert 1 <= len(done) < 3
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert f"({len(done)} stored and reused)" in result.stderr
+    assert all(path.stat().st_mtime_ns == stamp for path, stamp in done.items())
+    assert len((out / "sweep.csv").read_text().splitlines()) == 4

@@ -93,8 +93,9 @@ def test_controller_rejects_bad_parameters(new_instance, values, names):
         ({"l1": 0.0, "I1": -0.1, "kf": -0.2}, ["l1", "I1", "kf"]),
         ({"input_extrapolation_order": 5}, ["input_extrapolation_order"]),
         ({"payload": -1.0}, ["payload"]),
+        ({"payload": 1e9}, ["payload must be at most 10 (m1 + m2)"]),
     ],
-    ids=["negative-mass", "zero-length", "several", "order", "negative-payload"],
+    ids=["negative-mass", "zero-length", "several", "order", "negative-payload", "huge-payload"],
 )
 def test_plant_rejects_bad_parameters(new_instance, fmu, values, names):
     arm = new_instance(fmu)

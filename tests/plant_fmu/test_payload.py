@@ -229,3 +229,18 @@ def test_negative_payload_reported_with_the_other_problems():
         TABLE_II_1.replace(payload=-1.0, m2=0.0)
     assert len(info.value.problems) == 2
     assert any(p.startswith("payload ") and "-1.0" in p for p in info.value.problems)
+
+
+def test_the_payload_is_bounded_by_ten_times_the_arms_mass():
+    """A payload of 1e9 kg is a typing error; the bound scales with the arm (10 (m1 + m2)), and a
+    payload-free arm's invalid masses are reported without a bound computed from them."""
+    bound = 10.0 * (TABLE_II_1.m1 + TABLE_II_1.m2)
+    assert TABLE_II_1.max_payload == pytest.approx(81.56)
+    assert TABLE_II_1.replace(payload=bound).payload == bound
+    for mass in (bound * (1 + 1e-9), 1e9):
+        with pytest.raises(InvalidParameterError, match=r"payload must be at most 10 \(m1 \+ m2\) = 81.56 kg"):
+            TABLE_II_1.replace(payload=mass)
+    assert ArmParameters(m1=1.0, m2=1.0, payload=15.0).payload == 15.0
+    with pytest.raises(InvalidParameterError) as raised:
+        ArmParameters(m1=-1.0, payload=1e9)
+    assert [p.split()[0] for p in raised.value.problems] == ["m1"]
