@@ -682,3 +682,11 @@ def report():
 
 if __name__ == "__main__":
     report()
+
+
+@pytest.mark.parametrize("T", [1e-300, 1e-6, 10.0])
+def test_sample_periods_outside_the_designs_range_are_refused_by_name(T):
+    """1e-300 s ended in numpy's 'Array must not contain infs or NaNs'; 1e-6 s and 10 s in errors of the
+    polynomial design that do not name the sample period."""
+    with pytest.raises(InvalidSamplingError, match=r"sample_period must lie in \[1e-05, 1\] s for the arm's design"):
+        digital_design(0.0, T)

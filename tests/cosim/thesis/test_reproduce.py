@@ -1,10 +1,14 @@
 """armcosim reproduce on a reduced case set: Table V.8's slip column and the co-simulation's max
 error against the monolithic loop, the report and the figures (the full run is benchmarks' job)."""
 import csv
+import dataclasses
+import json
 
 import pytest
 
-from cosim.thesis.reproduce import reproduce
+from cosim.thesis.cases import Case
+from cosim.thesis.reproduce import reproduce, run_case
+from cosim.thesis.stored import ResultFileWarning
 from cosim.thesis.report import thesis_data_directory
 
 
@@ -51,3 +55,70 @@ def test_a_second_run_resumes_from_the_saved_runs(reproduced, fmu_paths):
     fmu_dir = next(iter(fmu_paths.values())).parent
     assert reproduce(reproduced, workers=1, quick=True, fmu_dir=fmu_dir) == 0
     assert all(path.stat().st_mtime_ns == stamp for path, stamp in stamps.items())
+
+
+# -- runs/ files: reused only when their record matches the case, its FMUs and its files -----------------
+
+SHORT = Case("V8_short_linear", (0.0, 0.0), "step", (10.0, 10.0), "linear", stop_time=0.5)
+OTHER = Case("V8_other_linear", (0.0, 30.0), "step", (10.0, 10.0), "linear", stop_time=0.5)
+
+
+@pytest.fixture
+def runs(tmp_path, fmu_paths):
+    """SHORT and OTHER run once into tmp_path (each: record, CSV and reference CSV)."""
+    fmu_dir = next(iter(fmu_paths.values())).parent
+    first = {case.name: run_case(case, fmu_dir, tmp_path) for case in (SHORT, OTHER)}
+    return fmu_dir, first
+
+
+def _json_edit(change):
+    def edit(path, other):
+        data = json.loads(path.read_text())
+        change(data)
+        path.write_text(json.dumps(data))
+    return edit
+
+
+RUN_CORRUPTIONS = {
+    "record truncated": ("json", lambda path, other: path.write_text(path.read_text()[:40])),
+    "record {}": ("json", lambda path, other: path.write_text("{}")),
+    "record null": ("json", lambda path, other: path.write_text("null")),
+    "record [1,2]": ("json", lambda path, other: path.write_text("[1, 2]")),
+    "another case's record": ("json", lambda path, other: path.write_text(other.read_text())),
+    "another case's CSV": ("csv", lambda path, other: path.write_bytes(other.with_suffix(".csv").read_bytes())),
+    "CSV truncated": ("csv", lambda path, other: path.write_bytes(path.read_bytes()[:300])),
+    "reference CSV edited": ("reference.csv", lambda path, other: path.write_text(
+        path.read_text().replace("\n0.0", "\n1e300", 1))),
+    "record lies about its rows": ("json", _json_edit(lambda data: data["files"]["cosim"].update(rows=3))),
+}
+
+
+@pytest.mark.parametrize("corruption", list(RUN_CORRUPTIONS))
+def test_a_corrupt_run_file_is_named_in_a_warning_and_run_again(runs, tmp_path, corruption):
+    fmu_dir, first = runs
+    suffix, corrupt = RUN_CORRUPTIONS[corruption]
+    target = tmp_path / f"{SHORT.name}.{suffix}"
+    corrupt(target, tmp_path / f"{OTHER.name}.json")
+    with pytest.warns(ResultFileWarning) as caught:
+        again = run_case(SHORT, fmu_dir, tmp_path)
+    messages = [str(w.message) for w in caught if issubclass(w.category, ResultFileWarning)]
+    assert len(messages) == 1 and "\n" not in messages[0]
+    assert messages[0].startswith(str(tmp_path / SHORT.name))
+    assert again["wall"] is not None  # simulated again, not loaded
+    for kind in ("cosim", "reference"):
+        assert again[kind].tolist() == first[SHORT.name][kind].tolist()
+    reloaded = run_case(SHORT, fmu_dir, tmp_path)  # and now it is reused
+    assert reloaded["wall"] is None and reloaded["cosim"].tolist() == again["cosim"].tolist()
+
+
+def test_a_run_is_reused_only_with_the_same_fmus_and_case(runs, tmp_path):
+    fmu_dir, first = runs
+    assert run_case(SHORT, fmu_dir, tmp_path)["wall"] is None  # reused
+    identities = {name: {"model": name, "guid": "{x}", "sha256": "0" * 64}
+                  for name in ("PlanarArm", "PlanarArmLinear", "PolePlacementController",
+                               "DigitalPolePlacementController")}
+    assert run_case(SHORT, fmu_dir, tmp_path, fmu_identities=identities)["wall"] is not None  # other FMUs
+    longer = dataclasses.replace(SHORT, stop_time=1.0)  # the same name, another case
+    with pytest.warns(ResultFileWarning, match="records another case"):
+        rerun = run_case(longer, fmu_dir, tmp_path)
+    assert rerun["wall"] is not None and rerun["cosim"]["time"][-1] == 1.0
