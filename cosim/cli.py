@@ -241,8 +241,9 @@ def _simulation_problems(arguments):
         problems.append(f"--ramp must be > 0 s; got {arguments.ramp}")
     if arguments.extrapolation not in (0, 1, 2):
         problems.append(f"--extrapolation must be 0, 1 or 2; got {arguments.extrapolation}")
-    if _sample_period_problem("--sample-period", arguments.sample_period):
-        problems.append(_sample_period_problem("--sample-period", arguments.sample_period))
+    period_problem = _sample_period_problem("--sample-period", arguments.sample_period)
+    if period_problem:
+        problems.append(period_problem)
     # (for a controller given by path, closed_loop_description checks this against the FMU itself)
     if arguments.controller == "continuous" and (arguments.sample_period is not None or arguments.design_method is not None):
         problems.append("--sample-period and --design-method go with --controller digital")
@@ -346,8 +347,9 @@ def _command_export_c(arguments):
     poles = parse_complex_list(arguments.poles, "--poles") if arguments.poles else list(THESIS_POLES)
     observer = (parse_complex_list(arguments.observer_poles, "--observer-poles") if arguments.observer_poles
                 else list(THESIS_OBSERVER_POLES))
-    if _sample_period_problem("--sample-period", arguments.sample_period):
-        raise CommandLineError(_sample_period_problem("--sample-period", arguments.sample_period))
+    period_problem = _sample_period_problem("--sample-period", arguments.sample_period)
+    if period_problem:
+        raise CommandLineError(period_problem)
     path = export_c_controller(Path(arguments.out), theta_eq, arguments.sample_period, poles=poles,
                                observer_poles=observer, method=arguments.design_method)
     print(f"DigitalPolePlacementControllerC: {path} ({arguments.design_method} design, T = {arguments.sample_period:g} s, "
