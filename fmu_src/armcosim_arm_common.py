@@ -1,99 +1,26 @@
-"""What the two plant FMUs (PlanarArm, PlanarArmLinear) share: interface, parameters, outputs.
+"""What the two pythonfmu plant FMUs (PlanarArm, PlanarArmLinear) share: the slave's outputs and parameters.
 
-Bundled as the top-level module ``armcosim_arm_common`` into both plant FMUs.
-
-Interface (a contract with the master and the controller FMU): inputs ``u1``, ``u2`` [V]; outputs
-``theta1``, ``theta2`` [rad, absolute: link 1 from the x axis, link 2 relative to link 1, Fig. II.3],
-``omega1``, ``omega2`` [rad/s], ``tau1``, ``tau2`` [N.m], ``dtheta_e1``, ``dtheta_e2`` (the steppers'
-electrical torque angles [rad]), ``x_tip``, ``y_tip`` [m] and ``slip``;
-parameters ``theta1_0``, ``theta2_0`` (the arm starts at rest there with the drives aligned, zero
-torque), the constants of Table II.1, ``input_extrapolation_order``, a subclass's own parameters and
-last ``payload`` [kg] (a point mass at the tip of link 2, not in the thesis; the controller FMUs do
-not have it: the controller is designed for the arm without it). No output depends directly on ``u``
-(the drives integrate it, Fig. II.1).
+Bundled as the top-level module ``armcosim_arm_common`` into both plant FMUs. Their variable tables
+(interface, parameters, defaults) are ``armcosim_arm_variables``', which the native PlanarArmC shares.
 """
 
 from __future__ import annotations
 
 import armcosim_fmi_support as fmi
+from armcosim_arm_variables import (  # noqa: F401 - the tables, for the slave scripts
+    APPENDED_ARM_FIELDS,
+    ARM_FIELDS,
+    arm_description,
+    arm_parameter_vars,
+    plant_variables,
+    planar_arm_variables,
+)
 from plant_fmu.dynamics import make_torque_function, slipping, torque_angle
 from plant_fmu.kinematics import forward_kinematics
-from plant_fmu.parameters import PARAMETER_INFO, ArmParameters
+from plant_fmu.parameters import ArmParameters
 
-#: ArmParameters fields that are FMU parameters: Table II.1's, then those added since (appended).
-ARM_FIELDS = ("m1", "m2", "I1", "I2", "lc1", "lc2", "l1", "l2", "kf", "kv", "ktau", "tau_max", "payload")
-
-#: The fields added after the first interface. Their parameters come after every other variable, so
-#: the value references of the older variables (input_extrapolation_order and a subclass's extra
-#: parameters included) stay what they were.
-APPENDED_ARM_FIELDS = ("payload",)
-
-_TABLE_FIELDS = tuple(name for name in ARM_FIELDS if name not in APPENDED_ARM_FIELDS)
-
-
-_DEFAULTS = ArmParameters()
-
-
-def arm_parameter_vars(fields=ARM_FIELDS):
-    """Parameters for the given ArmParameters fields, defaults from Table II.1 (payload: 0)."""
-    return [
-        fmi.real_parameter(name, getattr(_DEFAULTS, name), PARAMETER_INFO[name][0], PARAMETER_INFO[name][1])
-        for name in fields
-    ]
-
-
-def arm_description(name):
-    """(unit, description) of an ArmParameters field."""
-    return PARAMETER_INFO[name]
-
-
-_ANGLES = ("theta1_0", "theta2_0")
-_TIP = ("theta1_0", "theta2_0", "l1", "l2")
-
-
-def plant_variables(extra_parameters=()):
-    """The plant FMUs' variables: inputs, outputs, then parameters (value references in this order).
-
-    The parameters: theta1_0, theta2_0, Table II.1's constants, input_extrapolation_order,
-    ``extra_parameters``, then :data:`APPENDED_ARM_FIELDS` (payload).
-    """
-    return [
-        fmi.real_input("u1", "V", "drive 1 input voltage; the drive angle follows x5' = kv u1 (Fig. II.1)"),
-        fmi.real_input("u2", "V", "drive 2 input voltage; the drive angle follows x6' = kv u2 (Fig. II.1)"),
-        fmi.real_output("theta1", "rad", "angle of link 1 from the x axis (absolute, Fig. II.3)",
-                        initial_depends_on=("theta1_0",)),
-        fmi.real_output("theta2", "rad", "angle of link 2 relative to link 1 (absolute, Fig. II.3)",
-                        initial_depends_on=("theta2_0",)),
-        fmi.real_output("omega1", "rad/s", "angular rate of joint 1, theta1'"),
-        fmi.real_output("omega2", "rad/s", "angular rate of joint 2, theta2'"),
-        fmi.real_output("tau1", "N.m", "stepper torque at joint 1 for the drive lag x5 - theta1 (Figs. II.1, II.2)"),
-        fmi.real_output("tau2", "N.m", "stepper torque at joint 2 for the drive lag x6 - theta2 (Figs. II.1, II.2)"),
-        fmi.real_output("dtheta_e1", "rad", "electrical torque angle of stepper 1, (pi/4) ktau (x5 - theta1) / "
-                        "tau_max: 45 deg(el) at the end of the linear range (Fig. II.2)"),
-        fmi.real_output("dtheta_e2", "rad", "electrical torque angle of stepper 2, (pi/4) ktau (x6 - theta2) / "
-                        "tau_max (Fig. II.2)"),
-        fmi.real_output("x_tip", "m", "x coordinate of the tip of link 2 (Fig. II.3)", initial_depends_on=_TIP),
-        fmi.real_output("y_tip", "m", "y coordinate of the tip of link 2 (Fig. II.3)", initial_depends_on=_TIP),
-        fmi.boolean_output(
-            "slip",
-            "true while a stepper is outside its linear range, |dtheta_e1| or |dtheta_e2| > 45 deg(el) "
-            "(Fig. II.2: the thesis' slip criterion)",
-        ),
-        fmi.real_parameter("theta1_0", 0.0, "rad",
-                           "initial angle of link 1; the arm starts at rest with drive 1 aligned (zero torque)"),
-        fmi.real_parameter("theta2_0", 0.0, "rad",
-                           "initial angle of link 2 relative to link 1; at rest, drive 2 aligned (zero torque)"),
-        *arm_parameter_vars(_TABLE_FIELDS),
-        fmi.integer_parameter(
-            "input_extrapolation_order", 0,
-            "how u1, u2 are applied over a communication step: 0 held (FMI's default), 1 linear, "
-            "2 quadratic extrapolation through the values at the last 2 or 3 communication points "
-            "(lower order while fewer points exist)",
-            min=0, max=2,
-        ),
-        *extra_parameters,
-        *arm_parameter_vars(APPENDED_ARM_FIELDS),
-    ]
+__all__ = ["ArmSlave", "ARM_FIELDS", "APPENDED_ARM_FIELDS", "arm_description", "arm_parameter_vars",
+           "plant_variables", "planar_arm_variables"]
 
 
 class ArmSlave(fmi.CosimSlave):

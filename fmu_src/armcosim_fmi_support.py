@@ -5,9 +5,9 @@ Bundled, identically, as the top-level module ``armcosim_fmi_support`` into ever
 by name, hence the project prefix). It gives a slave:
 
 * a declarative variable table (:class:`Var`) from which the complete ``modelDescription.xml`` is
-  written: units (``deg`` as display unit of ``rad``), a description for every variable,
-  ModelStructure with the real output dependencies and the InitialUnknowns, DefaultExperiment and the
-  capability flags (pythonfmu 0.7.0 writes none of these, so ``fmpy validate`` would complain);
+  written by ``armcosim_model_description`` (the writer the native C FMUs share, bundled beside this
+  module): units, descriptions, ModelStructure, DefaultExperiment and the capability flags, which
+  pythonfmu 0.7.0 does not write;
 * an explicit lifecycle (instantiated -> initialization -> step -> terminated) with validation of every
   ``set``/``doStep``: a bad value is logged with the variable's name and the call fails;
 * FMU state get/set (and serialisation) covering all hidden state: what the slave returns from
@@ -37,7 +37,7 @@ import uuid
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
-from xml.etree.ElementTree import Element, SubElement, tostring
+from xml.etree.ElementTree import Element, tostring
 
 from pythonfmu import Fmi2Slave
 from pythonfmu import __version__ as pythonfmu_version
@@ -45,6 +45,20 @@ from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real
 
 from controller_fmu.discretization import extrapolation_coefficients
+
+try:  # bundled into the FMU as a top-level module, like this one
+    import armcosim_model_description as _description
+except ImportError:  # imported from the installed package (tests)
+    from fmu_src import armcosim_model_description as _description
+
+Var = _description.Var
+UNITS = _description.UNITS
+real_input = _description.real_input
+real_output = _description.real_output
+boolean_output = _description.boolean_output
+real_parameter = _description.real_parameter
+integer_parameter = _description.integer_parameter
+calculated_parameter = _description.calculated_parameter
 
 __all__ = [
     "FmuError",
@@ -65,27 +79,6 @@ __all__ = [
 #: Version of this support module's state format and behaviour.
 SUPPORT_VERSION = 1
 
-_RAD_TO_DEG = 180.0 / math.pi
-
-#: Unit definitions: name -> (SI base-unit exponents, [(display unit, factor)]);
-#: display value = factor * value.
-UNITS: Dict[str, tuple] = {
-    "rad": ({"rad": 1}, [("deg", _RAD_TO_DEG)]),
-    "rad/s": ({"rad": 1, "s": -1}, [("deg/s", _RAD_TO_DEG)]),
-    "V": ({"kg": 1, "m": 2, "s": -3, "A": -1}, []),
-    "N.m": ({"kg": 1, "m": 2, "s": -2}, []),
-    "m": ({"m": 1}, [("mm", 1000.0)]),
-    "kg": ({"kg": 1}, []),
-    "kg.m2": ({"kg": 1, "m": 2}, []),
-    "s": ({"s": 1}, [("ms", 1000.0)]),
-    "1/s": ({"s": -1}, []),
-    "N.m/rad": ({"kg": 1, "m": 2, "s": -2, "rad": -1}, []),
-    "N.m.s/rad": ({"kg": 1, "m": 2, "s": -1, "rad": -1}, []),
-    "rad/(V.s)": ({"kg": -1, "m": -2, "s": 2, "A": 1, "rad": 1}, []),
-    "V/rad": ({"kg": 1, "m": 2, "s": -3, "A": -1, "rad": -1}, []),
-}
-_BASE_UNIT_ORDER = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
-
 # Kinds of variables, as used in the dispatch tables.
 _INPUT, _PARAMETER, _READ_ONLY = 0, 1, 2
 
@@ -105,116 +98,6 @@ class FmuError(ValueError):
             problems = [problems]
         self.problems = list(problems)
         super().__init__("; ".join(self.problems))
-
-
-class Var:
-    """One scalar variable of a slave's interface, with everything its XML needs.
-
-    Parameters
-    ----------
-    name : str
-        FMI name (also the key in the slave's parameter dictionary).
-    type : {"Real", "Integer", "Boolean"}
-    causality : {"input", "output", "parameter", "calculatedParameter"}
-    description : str
-    start : float, int or bool, optional
-        Required for inputs and parameters.
-    unit, display_unit : str, optional
-        Units from :data:`UNITS` (Real only). ``display_unit`` defaults to ``deg`` for ``rad``.
-    min, max : optional
-        Bounds written to the XML (informative; the slave's own validation is what counts).
-    depends_on : sequence of str, optional
-        Outputs: the inputs the output depends on directly (feedthrough); empty = none.
-    initial_depends_on : sequence of str, optional
-        Outputs and calculated parameters: the inputs and parameters their initial value depends on.
-    """
-
-    def __init__(
-        self,
-        name,
-        type,
-        causality,
-        description,
-        start=None,
-        unit=None,
-        display_unit=None,
-        min=None,
-        max=None,
-        depends_on=(),
-        initial_depends_on=(),
-    ):
-        if type not in ("Real", "Integer", "Boolean"):
-            raise ValueError(f"{name}: unsupported type {type!r}")
-        if causality not in ("input", "output", "parameter", "calculatedParameter"):
-            raise ValueError(f"{name}: unsupported causality {causality!r}")
-        if causality in ("input", "parameter") and start is None:
-            raise ValueError(f"{name}: inputs and parameters need a start value")
-        if unit is not None and unit not in UNITS:
-            raise ValueError(f"{name}: unit {unit!r} is not in UNITS")
-        if display_unit is None:
-            display_unit = {"rad": "deg", "rad/s": "deg/s"}.get(unit)
-        self.name = name
-        self.type = type
-        self.causality = causality
-        self.description = description
-        self.start = start
-        self.unit = unit
-        self.display_unit = display_unit
-        self.min = min
-        self.max = max
-        self.depends_on = tuple(depends_on)
-        self.initial_depends_on = tuple(initial_depends_on)
-
-    @property
-    def variability(self):
-        if self.causality in ("parameter", "calculatedParameter"):
-            return "fixed"
-        if self.type == "Real":
-            return "continuous"
-        return "discrete"
-
-    @property
-    def initial(self):
-        if self.causality == "parameter":
-            return "exact"
-        if self.causality in ("output", "calculatedParameter"):
-            return "calculated"
-        return None  # inputs: no initial attribute
-
-
-def real_input(name, unit, description, start=0.0):
-    return Var(name, "Real", "input", description, start=start, unit=unit)
-
-
-def real_output(name, unit, description, depends_on=(), initial_depends_on=()):
-    return Var(name, "Real", "output", description, unit=unit, depends_on=depends_on,
-               initial_depends_on=initial_depends_on)
-
-
-def boolean_output(name, description, depends_on=(), initial_depends_on=()):
-    return Var(name, "Boolean", "output", description, depends_on=depends_on,
-               initial_depends_on=initial_depends_on)
-
-
-def real_parameter(name, start, unit, description, min=None, max=None):
-    return Var(name, "Real", "parameter", description, start=float(start), unit=unit, min=min, max=max)
-
-
-def integer_parameter(name, start, description, min=None, max=None):
-    return Var(name, "Integer", "parameter", description, start=int(start), min=min, max=max)
-
-
-def calculated_parameter(name, unit, description, initial_depends_on=()):
-    return Var(name, "Real", "calculatedParameter", description, unit=unit,
-               initial_depends_on=initial_depends_on)
-
-
-def _format_number(value):
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    return repr(float(value))
 
 
 def _guarded(method):
@@ -384,7 +267,8 @@ class CosimSlave(Fmi2Slave):
     #: Outputs computed only when read (by :meth:`compute_lazy_outputs`), for costly, rarely read ones.
     LAZY_OUTPUTS: Sequence[str] = ()
     #: Top-level modules this slave imports that are bundled in its FMU (checked at instantiation).
-    BUNDLED_MODULES: Sequence[str] = ("armcosim_fmi_support", "plant_fmu", "controller_fmu")
+    BUNDLED_MODULES: Sequence[str] = ("armcosim_fmi_support", "armcosim_model_description", "plant_fmu",
+                                      "controller_fmu")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -464,107 +348,19 @@ class CosimSlave(Fmi2Slave):
             package_version = version("planar-arm-cosim")
         except PackageNotFoundError:
             package_version = "unknown"
-        root = Element(
-            "fmiModelDescription",
-            {
-                "fmiVersion": "2.0",
-                "modelName": name,
-                "guid": guid,
-                "description": self.MODEL_DESCRIPTION,
-                "author": "planar-arm-cosim",
-                "version": package_version,
-                "generationTool": f"PythonFMU {pythonfmu_version} (planar-arm-cosim armcosim_fmi_support {SUPPORT_VERSION})",
-                "variableNamingConvention": "structured",
-                "numberOfEventIndicators": "0",
-            },
+        capabilities = {"modelIdentifier": name, "needsExecutionTool": "true"}
+        capabilities.update(_description.CO_SIMULATION_CAPABILITIES)
+        return _description.model_description(
+            model_name=name,
+            guid=guid,
+            description=self.MODEL_DESCRIPTION,
+            variables=self._specs,
+            generation_tool=f"PythonFMU {pythonfmu_version} (planar-arm-cosim armcosim_fmi_support {SUPPORT_VERSION})",
+            co_simulation=capabilities,
+            log_categories=tuple(self.log_categories.items()),
+            default_experiment=self.DEFAULT_EXPERIMENT,
+            version=package_version,
         )
-        SubElement(
-            root,
-            "CoSimulation",
-            {
-                "modelIdentifier": name,
-                "needsExecutionTool": "true",
-                "canHandleVariableCommunicationStepSize": "true",
-                "canInterpolateInputs": "false",
-                "maxOutputDerivativeOrder": "0",
-                "canRunAsynchronuously": "false",
-                "canBeInstantiatedOnlyOncePerProcess": "false",
-                "canNotUseMemoryManagementFunctions": "true",
-                "canGetAndSetFMUstate": "true",
-                "canSerializeFMUstate": "true",
-                "providesDirectionalDerivative": "false",
-            },
-        )
-        used_units = []
-        for spec in self._specs:
-            if spec.unit is not None and spec.unit not in used_units:
-                used_units.append(spec.unit)
-        if used_units:
-            units = SubElement(root, "UnitDefinitions")
-            for unit_name in sorted(used_units):
-                exponents, display_units = UNITS[unit_name]
-                unit = SubElement(units, "Unit", {"name": unit_name})
-                SubElement(
-                    unit,
-                    "BaseUnit",
-                    {b: str(exponents[b]) for b in _BASE_UNIT_ORDER if b in exponents},
-                )
-                for display_name, factor in display_units:
-                    SubElement(unit, "DisplayUnit", {"name": display_name, "factor": repr(factor)})
-        categories = SubElement(root, "LogCategories")
-        for category, description in self.log_categories.items():
-            SubElement(categories, "Category", {"name": category, "description": description})
-        start, stop, step = self.DEFAULT_EXPERIMENT
-        SubElement(
-            root,
-            "DefaultExperiment",
-            {"startTime": repr(float(start)), "stopTime": repr(float(stop)), "stepSize": repr(float(step))},
-        )
-        variables = SubElement(root, "ModelVariables")
-        for vr, spec in enumerate(self._specs):
-            attrib = {
-                "name": spec.name,
-                "valueReference": str(vr),
-                "description": spec.description,
-                "causality": spec.causality,
-                "variability": spec.variability,
-            }
-            if spec.initial is not None:
-                attrib["initial"] = spec.initial
-            variable = SubElement(variables, "ScalarVariable", attrib)
-            type_attrib = {}
-            if spec.unit is not None:
-                type_attrib["unit"] = spec.unit
-                if spec.display_unit is not None:
-                    type_attrib["displayUnit"] = spec.display_unit
-            if spec.min is not None:
-                type_attrib["min"] = _format_number(spec.min)
-            if spec.max is not None:
-                type_attrib["max"] = _format_number(spec.max)
-            if spec.start is not None:
-                type_attrib["start"] = _format_number(spec.start)
-            SubElement(variable, spec.type, type_attrib)
-        structure = SubElement(root, "ModelStructure")
-        index = {spec.name: vr + 1 for vr, spec in enumerate(self._specs)}
-
-        def dependency_list(names):
-            return " ".join(str(i) for i in sorted(index[n] for n in names))
-
-        outputs = [(vr, s) for vr, s in enumerate(self._specs) if s.causality == "output"]
-        if outputs:
-            node = SubElement(structure, "Outputs")
-            for vr, spec in outputs:
-                SubElement(node, "Unknown", {"index": str(vr + 1), "dependencies": dependency_list(spec.depends_on)})
-        initial = [(vr, s) for vr, s in enumerate(self._specs) if s.initial == "calculated"]
-        if initial:
-            node = SubElement(structure, "InitialUnknowns")
-            for vr, spec in initial:
-                SubElement(
-                    node,
-                    "Unknown",
-                    {"index": str(vr + 1), "dependencies": dependency_list(spec.initial_depends_on)},
-                )
-        return root
 
     # ------------------------------------------------------------------ errors and logging
     def _log_error(self, message):

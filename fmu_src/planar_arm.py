@@ -9,8 +9,7 @@ communication step. Built by ``cosim.fmi.build`` with pythonfmu; module name uni
 from math import isfinite
 
 import armcosim_arm_common as arm
-import armcosim_fmi_support as fmi
-from plant_fmu.dynamics import DEFAULT_MAX_SUBSTEP, TORQUE_MODELS, make_rk4_stepper, make_torque_function
+from plant_fmu.dynamics import TORQUE_MODELS, make_rk4_stepper, make_torque_function
 
 
 class PlanarArm(arm.ArmSlave):
@@ -21,22 +20,7 @@ class PlanarArm(arm.ArmSlave):
         "= 2 (see the controller's description); with a sampled controller that holds its output "
         "(DigitalPolePlacementController) keep the default 0."
     )
-    VARIABLES = arm.plant_variables(
-        extra_parameters=(
-            fmi.real_parameter(
-                "max_substep", DEFAULT_MAX_SUBSTEP, "s",
-                "largest RK4 substep inside a communication step; the default keeps the angle error "
-                "below 1e-6 rad per simulated second",
-                min=0.0,
-            ),
-            fmi.integer_parameter(
-                "torque_model", 0,
-                "stepper torque-angle characteristic (Fig. II.2): 0 linear spring ktau (x5 - theta1), "
-                "the thesis' model; 1 saturated at +-tau_max",
-                min=0, max=1,
-            ),
-        )
-    )
+    VARIABLES = arm.planar_arm_variables()
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -34,6 +34,10 @@ _UNITS = {
     "payload": ("kg", True),
 }
 
+#: The fields that may be zero (the others must be > 0); every field must be finite and not negative.
+#: The FMUs' bounds come from here (:meth:`ArmParameters.validate` applies the same rule).
+ZERO_ALLOWED = tuple(name for name, (_, zero_ok) in _UNITS.items() if zero_ok)
+
 #: Unit (as FMI model descriptions write it) and description of every field, for the FMUs.
 PARAMETER_INFO = {
     "m1": ("kg", "mass of link 1 (Table II.1)"),

@@ -30,18 +30,19 @@ _FMU_SRC = _REPO / "fmu_src"
 
 #: FMU name -> (slave script, shared modules of fmu_src it needs besides the support module).
 _FMUS = {
-    "PlanarArm": ("planar_arm.py", ("armcosim_arm_common.py",)),
-    "PlanarArmLinear": ("planar_arm_linear.py", ("armcosim_arm_common.py",)),
+    "PlanarArm": ("planar_arm.py", ("armcosim_arm_common.py", "armcosim_arm_variables.py")),
+    "PlanarArmLinear": ("planar_arm_linear.py", ("armcosim_arm_common.py", "armcosim_arm_variables.py")),
     "PolePlacementController": ("pole_placement_controller.py", ("armcosim_controller_common.py",)),
     "DigitalPolePlacementController": ("digital_pole_placement_controller.py", ("armcosim_controller_common.py",)),
 }
 FMU_NAMES = tuple(_FMUS)
 
-_SUPPORT = "armcosim_fmi_support.py"
+#: Bundled into every FMU: the slaves' lifecycle and the model-description writer.
+_SUPPORT = ("armcosim_fmi_support.py", "armcosim_model_description.py")
 _PACKAGES = ("plant_fmu", "controller_fmu")
 # Top-level module names the build imports (pythonfmu imports the script to read its interface).
 _OUR_MODULES = tuple(Path(s).stem for s, _ in _FMUS.values()) + tuple(
-    {Path(m).stem for _, shared in _FMUS.values() for m in shared}) + ("armcosim_fmi_support",)
+    {Path(m).stem for _, shared in _FMUS.values() for m in shared}) + tuple(Path(m).stem for m in _SUPPORT)
 
 logger = logging.getLogger(__name__)
 
@@ -104,7 +105,7 @@ def build_fmus(out_dir, which=None):
         staging = Path(staging)
         for name in names:
             script, shared = _FMUS[name]
-            project_files = [_REPO / p for p in _PACKAGES] + [_FMU_SRC / _SUPPORT] + [_FMU_SRC / s for s in shared]
+            project_files = [_REPO / p for p in _PACKAGES] + [_FMU_SRC / m for m in _SUPPORT] + [_FMU_SRC / s for s in shared]
             raw = staging / f"{name}.fmu"
             with _isolated_imports():
                 FmuBuilder.build_FMU(_FMU_SRC / script, dest=raw, project_files=project_files)

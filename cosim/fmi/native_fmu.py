@@ -1,78 +1,68 @@
-"""A native C FMU (FMI 2.0 co-simulation) of a generic sampled-data controller.
+"""Native C FMUs (FMI 2.0, Co-Simulation and Model Exchange) from a variable table and a model file.
 
-:func:`write_discrete_controller_fmu` freezes a difference equation in delta form into an FMU that
-runs without Python: the C source ``fmu_src/c/discrete_controller.c`` (generic) and a generated
-header ``discrete_controller_data.h`` (the design's numbers) are compiled with the system C compiler
-into ``binaries/<platform>/<modelIdentifier>.so`` and carried, too, under ``sources/`` (listed in the
-model description's ``SourceFiles``) so that any importer can compile them for its own platform
-(``python -m fmpy compile X.fmu``).
+Every native FMU of the project is built the same way (:func:`write_native_fmu`): the FMI 2.0 layer
+``fmi2_functions.c`` and the model interface ``model.h`` (package data of ``fmu_src``, once for all
+models), the model's equations ``<model>.c``, and ``model_config.h``, generated from the FMU's variable
+table (a sequence of ``armcosim_model_description.Var``) by :func:`config_header` -- the same table from
+which ``armcosim_model_description.model_description`` writes ``modelDescription.xml``. So the value
+references, storage slots, start values and bounds of the C code and of the XML cannot disagree.
 
-The controller, with sample period T and sample instants ``t0 + j T`` (t0 from
-``fmi2SetupExperiment``)::
+Binaries: ``binaries/<platform>/<modelIdentifier><suffix>`` for each of :data:`PLATFORMS` asked for
+(default all: ``linux64``, ``win64``, ``darwin64``): the system C compiler for this machine's platform
+when there is one, else and for the others Zig's ``cc`` (the ``ziglang`` package, a C toolchain in a
+wheel) as cross compiler; ``darwin64`` is a universal binary (x86_64 and arm64 slices). ``sources/``
+carries everything an importer needs to compile its own (``python -m fmpy compile X.fmu``; the FMI
+headers are the importer's). Numbers in the header are ``repr`` s (the shortest decimal that reads back
+to the same double; C compilers round decimal literals correctly) and the code is compiled with
+``-ffp-contract=off``, so the arithmetic is the same on every platform.
 
-    e_k     = [y1 - theta1_eq, y2 - theta2_eq, v1 - theta1_eq, v2 - theta2_eq]
-    s_(k+1) = s_k + T (A s_k + B e_k)          u = C s (held between sample instants)
-    s_0     = S0 e_0                           (from the inputs in initialization mode)
+The build is deterministic: the GUID is a hash of the sources, the header and the model description,
+the zip entries are sorted with fixed timestamps and permissions, and each library is compiled in a
+temporary folder under relative names.
 
-Communication steps must be T or T/k (k = 1 .. 10^6) and must not cross a sample instant; the first
-doStep of a period samples e (the inputs set at the period's start), the doStep that ends the period
-applies the update and sets u. Anything else -- and NaN or inf on any input or parameter, calls in
-the wrong state -- returns fmi2Error with a message through the logger (category
-``logStatusError``).
-
-How the design is frozen
-------------------------
-Every number (theta_eq, T, A, B, C, S0 and the caller's read-only information values) is printed with
-``repr`` (the shortest decimal string that reads back to the same double; C compilers round decimal
-literals correctly) into the generated header and, identically, into the start values of the
-model description: both reproduce the caller's doubles to the last bit. The entries are also
-parameters (causality ``parameter``, variability ``fixed``, named ``A[i,j]``, ``B[i,j]``, ``C[i,j]``,
-``S0[i,j]`` with 1-based indices, naming convention ``structured``) that any tool can read and that
-``fmi2SetReal`` may change before ``fmi2ExitInitializationMode``.
-
-Value references: ``v1, v2, y1, y2`` = 0..3, ``u1, u2`` = 4, 5, ``theta1_eq, theta2_eq,
-sample_period`` = 6..8, then A, B, C, S0 row by row, then the information values in the order given.
-
-The build is deterministic: the GUID is a hash of the sources and of the model description, the zip
-entries are sorted with fixed timestamps and permissions, and the library is compiled in a temporary
-folder under relative names (same inputs and compiler -> same ``.fmu`` bytes).
+:func:`write_discrete_controller_fmu` builds the sampled-data controller (``discrete_controller.c``)
+from its table in ``fmu_src.discrete_controller_variables``.
 """
 from __future__ import annotations
 
 import hashlib
+import importlib.resources
+import importlib.util
 import math
 import numbers
 import os
-import platform
 import re
 import shlex
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
 import uuid
 from collections.abc import Mapping
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import NamedTuple
-from xml.etree.ElementTree import Element, SubElement, indent, tostring
-
-from importlib.metadata import PackageNotFoundError, version
 
 import fmpy
 import numpy as np
 
-import fmu_src
 from cosim.errors import InputError
+from fmu_src import armcosim_model_description as description_writer
+from fmu_src import discrete_controller_variables as controller_table
+from fmu_src.discrete_controller_variables import ReadOnlyValue
 
 from .archive import write_zip_entries
 
 __all__ = [
     "DEFAULT_MODEL_IDENTIFIER",
     "C_SOURCE_NAME",
-    "DATA_HEADER_NAME",
+    "LAYER_SOURCES",
+    "CONFIG_HEADER_NAME",
     "INPUT_NAMES",
     "OUTPUT_NAMES",
     "COMPILE_FLAGS",
+    "PLATFORMS",
     "NativeFmuError",
     "InvalidControllerDataError",
     "CompilerNotFoundError",
@@ -82,42 +72,58 @@ __all__ = [
     "c_source_path",
     "parameter_names",
     "find_c_compiler",
+    "zig_compiler",
+    "config_header",
+    "check_platforms",
+    "write_native_fmu",
     "write_discrete_controller_fmu",
 ]
 
 DEFAULT_MODEL_IDENTIFIER = "DigitalPolePlacementControllerC"
-#: The generic C source (package data of ``fmu_src``), copied into the FMU's ``sources/``.
+#: The controller's model file (package data of ``fmu_src``, under ``c/``).
 C_SOURCE_NAME = "discrete_controller.c"
-#: The generated header with the frozen design, also under ``sources/``.
-DATA_HEADER_NAME = "discrete_controller_data.h"
-INPUT_NAMES = ("v1", "v2", "y1", "y2")
-OUTPUT_NAMES = ("u1", "u2")
-#: Flags of the shared library (plus ``-I`` for the FMI 2.0 headers that fmpy ships and ``-lm``).
-COMPILE_FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-s")
+#: The FMI 2.0 layer and the model interface, in every native FMU's ``sources/``.
+LAYER_SOURCES = ("fmi2_functions.c", "model.h")
+#: The generated header, also under ``sources/``.
+CONFIG_HEADER_NAME = "model_config.h"
+INPUT_NAMES = controller_table.INPUT_NAMES
+OUTPUT_NAMES = controller_table.OUTPUT_NAMES
+#: Flags of every build (plus -fPIC and -s for ELF, the target for Zig, -I for fmpy's FMI 2.0 headers).
+COMPILE_FLAGS = ("-std=c99", "-O2", "-shared", "-fvisibility=hidden", "-ffp-contract=off", "-Wall", "-Wextra")
 
-#: Entries of e, in the order of the columns of B and S0.
-_E_LABELS = ("y1 - theta1_eq", "y2 - theta2_eq", "v1 - theta1_eq", "v2 - theta2_eq")
-_RAD_TO_DEG = 180.0 / math.pi
-#: name -> (SI base-unit exponents, [(display unit, factor)]) for the units a variable may carry.
-_UNITS = {
-    "rad": ({"rad": 1}, [("deg", _RAD_TO_DEG)]),
-    "rad/s": ({"rad": 1, "s": -1}, [("deg/s", _RAD_TO_DEG)]),
-    "V": ({"kg": 1, "m": 2, "s": -3, "A": -1}, []),
-    "s": ({"s": 1}, [("ms", 1000.0)]),
-    "1/s": ({"s": -1}, []),
-    "Hz": ({"s": -1}, []),
-    "V/rad": ({"kg": 1, "m": 2, "s": -3, "A": -1, "rad": -1}, []),
+
+class Platform(NamedTuple):
+    """An FMI 2.0 platform folder: library suffix and Zig targets (several: one universal binary)."""
+
+    suffix: str
+    zig_targets: tuple
+    native: bool  # this machine's: built with the system C compiler when there is one
+
+
+def _this_platform():
+    if sys.platform.startswith("linux"):
+        return "linux64"
+    if sys.platform == "darwin":
+        return "darwin64"
+    if sys.platform == "win32":
+        return "win64"
+    return None
+
+
+#: The platforms a native FMU can carry, FMI 2.0 folder -> Platform.
+PLATFORMS = {
+    "linux64": Platform(".so", ("x86_64-linux-gnu.2.17",), _this_platform() == "linux64"),
+    "win64": Platform(".dll", ("x86_64-windows-gnu",), _this_platform() == "win64"),
+    "darwin64": Platform(".dylib", ("x86_64-macos.10.13", "aarch64-macos.11.0"), _this_platform() == "darwin64"),
 }
-_BASE_UNIT_ORDER = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
-_LOG_CATEGORIES = (
-    ("logStatusError", "fmi2Error: a refused call (bad value, bad step, call in the wrong state); always on"),
-    ("logStatusDiscard", "fmi2Discard: status information that is not available"),
-    ("logEvents", "sampling of e and updates of s and u at the sample instants"),
-)
+
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_ARRAY_ENTRY = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)\[([0-9]+),([0-9]+)\]\Z")
+_DERIVATIVE = re.compile(r"der\(([A-Za-z_][A-Za-z0-9_]*)\)\Z")
 _STRUCTURED_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+(,[0-9]+)*\])?\Z")
 _GUID_PLACEHOLDER = "{00000000-0000-0000-0000-000000000000}"
-_MAX_SUBSTEPS = 1000000
+_KINDS = {"input": 0, "parameter": 1, "output": 3, "calculatedParameter": 4, "local": 5}
+_TYPES = {"Real": 0, "Integer": 1, "Boolean": 2}
 
 
 class NativeFmuError(InputError):
@@ -141,44 +147,29 @@ class CompilationError(RuntimeError):
         super().__init__(f"compiling the FMU failed: {shlex.join(self.command)}\n{output}")
 
 
-class UnsupportedPlatformError(RuntimeError):
-    """This builder compiles for Linux and macOS only (the FMU's sources/ compile anywhere)."""
+class UnsupportedPlatformError(NativeFmuError):
+    """A platform name that is not one of :data:`PLATFORMS`."""
 
 
-class ReadOnlyValue(NamedTuple):
-    """An extra read-only value in the FMU (a ``calculatedParameter`` that tools can read)."""
-
-    value: float
-    unit: str | None = None
-    description: str = ""
-
-
-def c_source_path() -> Path:
-    """The generic C source that every FMU of this module carries (``fmu_src/c/discrete_controller.c``)."""
-    return Path(fmu_src.__file__).resolve().parent / "c" / C_SOURCE_NAME
+def c_source_path(name=C_SOURCE_NAME) -> Path:
+    """A C file of the package data (``fmu_src/c/<name>``), found with importlib.resources."""
+    return Path(str(importlib.resources.files("fmu_src") / "c" / name))
 
 
 def parameter_names(ns):
-    """Names of the parameters in value-reference order (from 6): theta_eq, T, A, B, C, S0 entries.
+    """The design constants' names in value-reference order (from 6); see
+    :func:`fmu_src.discrete_controller_variables.parameter_names`.
 
-    Parameters
-    ----------
-    ns : int
-        Number of controller states.
-
-    Returns
-    -------
-    list of str
-        ``["theta1_eq", "theta2_eq", "sample_period", "A[1,1]", ..., "S0[ns,4]"]``.
+    Examples
+    --------
+    >>> parameter_names(2)[:4]
+    ['theta1_eq', 'theta2_eq', 'sample_period', 'A[1,1]']
     """
-    names = ["theta1_eq", "theta2_eq", "sample_period"]
-    for matrix, rows, cols in (("A", ns, ns), ("B", ns, 4), ("C", 2, ns), ("S0", ns, 4)):
-        names += [f"{matrix}[{i + 1},{j + 1}]" for i in range(rows) for j in range(cols)]
-    return names
+    return controller_table.parameter_names(ns)
 
 
 def find_c_compiler(compiler=None):
-    """The command of the C compiler to use, as a list.
+    """The command of the system C compiler to use, as a list.
 
     Parameters
     ----------
@@ -212,7 +203,363 @@ def find_c_compiler(compiler=None):
     )
 
 
-# ---------------------------------------------------------------------------------- validation
+def zig_compiler():
+    """``[python, -m, ziglang, cc]``: Zig's C compiler from the ``ziglang`` package.
+
+    Raises
+    ------
+    CompilerNotFoundError
+        ``ziglang`` is not installed.
+    """
+    if importlib.util.find_spec("ziglang") is None:
+        raise CompilerNotFoundError(
+            "cross-compiling needs Zig's C compiler: `pip install ziglang` (a dependency of planar-arm-cosim), "
+            "or build only for this machine (platforms=['linux64'])"
+        )
+    return [sys.executable, "-m", "ziglang", "cc"]
+
+
+def check_platforms(platforms):
+    """The platform names as a tuple, checked against :data:`PLATFORMS`.
+
+    Raises
+    ------
+    UnsupportedPlatformError
+        An unknown name (all listed) or none at all.
+
+    Examples
+    --------
+    >>> check_platforms("linux64,win64")
+    ('linux64', 'win64')
+    """
+    if platforms is None:
+        return tuple(PLATFORMS)
+    if isinstance(platforms, str):
+        platforms = [p.strip() for p in platforms.split(",") if p.strip()]
+    names = tuple(dict.fromkeys(platforms))
+    unknown = [p for p in names if p not in PLATFORMS]
+    if unknown or not names:
+        raise UnsupportedPlatformError(
+            f"platforms must be some of {', '.join(PLATFORMS)}; got {', '.join(map(repr, unknown)) or 'none'}"
+        )
+    return names
+
+
+# ---------------------------------------------------------------------------------- the C header
+
+def _c_string(text):
+    return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _c_number(value):
+    value = float(value)
+    if not math.isfinite(value):
+        raise NativeFmuError(f"a number of the variable table is not finite: {value!r}")
+    return repr(value)
+
+
+def config_header(variables, guid, model_identifier, time_scale, co_simulation=True, model_exchange=False,
+                  number_of_states=0, number_of_event_indicators=0):
+    """``model_config.h`` for a variable table: the model's view and (under ``MODEL_CONFIG_TABLES``) the layer's.
+
+    For each variable ``VR_<name>`` (value reference) and ``R_<name>`` / ``I_<name>`` / ``B_<name>``
+    (storage slot in the Real, Integer or Boolean values); ``der(x)`` becomes ``der_x``. Entries
+    ``M[i,j]`` of a matrix are stored row by row: ``R_M`` is the slot of ``M[1,1]``, ``M_ROWS`` and
+    ``M_COLS`` its size.
+
+    Raises
+    ------
+    NativeFmuError
+        A name that is no C identifier (nor ``der(x)`` or ``M[i,j]``), a matrix not complete and in
+        row-major order, or a non-finite number.
+    """
+    counters = {"Real": 0, "Integer": 0, "Boolean": 0}
+    defines, entries, problems = [], [], []
+    starts = {"Real": [], "Integer": [], "Boolean": []}
+    matrices = {}
+    for vr, var in enumerate(variables):
+        slot = counters[var.type]
+        counters[var.type] += 1
+        start = var.start if var.start is not None else (var.value if var.value is not None else 0)
+        starts[var.type].append(start)
+        prefix = {"Real": "R", "Integer": "I", "Boolean": "B"}[var.type]
+        kind = 2 if var.variability == "constant" else _KINDS[var.causality]
+        bounds, lower, upper = 0, 0.0, 0.0
+        if var.bounds is not None and var.settable:
+            if var.bounds.lower is not None:
+                bounds |= 1 | (2 if var.bounds.lower_strict else 0)
+                lower = var.bounds.lower
+            if var.bounds.upper is not None:
+                bounds |= 4 | (8 if var.bounds.upper_strict else 0)
+                upper = var.bounds.upper
+        entries.append(f"    {{{_c_string(var.name)}, {_c_string(var.unit or '')}, {_TYPES[var.type]}, {kind}, "
+                       f"{bounds}, {slot}, {_c_number(lower)}, {_c_number(upper)}}},")
+        array = _ARRAY_ENTRY.match(var.name)
+        derivative = _DERIVATIVE.match(var.name)
+        if array:
+            matrices.setdefault(array.group(1), []).append((int(array.group(2)), int(array.group(3)), vr, slot,
+                                                            prefix))
+            continue
+        if derivative:
+            symbol = f"der_{derivative.group(1)}"
+        elif _IDENTIFIER.match(var.name):
+            symbol = var.name
+        else:
+            problems.append(f"variable {var.name!r}: not a C identifier, der(x) or M[i,j]")
+            continue
+        defines.append(f"#define VR_{symbol} {vr} /* {var.type} {var.causality}"
+                       f"{' constant' if kind == 2 else ''}{' [' + var.unit + ']' if var.unit else ''} */")
+        defines.append(f"#define {prefix}_{symbol} {slot}")
+    for name, items in matrices.items():
+        rows, cols = max(i for i, _, _, _, _ in items), max(j for _, j, _, _, _ in items)
+        expected = [(i, j) for i in range(1, rows + 1) for j in range(1, cols + 1)]
+        slots = [slot for _, _, _, slot, _ in items]
+        if [(i, j) for i, j, _, _, _ in items] != expected or slots != list(range(slots[0], slots[0] + len(slots))):
+            problems.append(f"matrix {name}: entries must be complete, row by row and adjacent")
+            continue
+        defines.append(f"#define VR_{name} {items[0][2]} /* {name}[1,1] */")
+        defines.append(f"#define {items[0][4]}_{name} {slots[0]}")
+        defines.append(f"#define {name}_ROWS {rows}")
+        defines.append(f"#define {name}_COLS {cols}")
+    if problems:
+        raise NativeFmuError(problems)
+    lines = [
+        f"/* {CONFIG_HEADER_NAME} -- the variable table of {model_identifier}.",
+        " * Generated by cosim.fmi.native_fmu (planar-arm-cosim) from the table that also wrote",
+        " * modelDescription.xml; do not edit. Numbers are Python repr()s: they read back to the same doubles. */",
+        "#ifndef MODEL_CONFIG_H",
+        "#define MODEL_CONFIG_H",
+        "",
+        f"#define MODEL_IDENTIFIER_STRING {_c_string(model_identifier)}",
+        f"#define MODEL_GUID {_c_string(guid)}",
+        f"#define MODEL_CO_SIMULATION {1 if co_simulation else 0}",
+        f"#define MODEL_EXCHANGE {1 if model_exchange else 0}",
+        f"#define NUMBER_OF_STATES {int(number_of_states)}",
+        f"#define NUMBER_OF_EVENT_INDICATORS {int(number_of_event_indicators)}",
+        f"/* the time scale of the continuity check of fmi2DoStep: 1e-9 * max(|t|, this) */",
+        f"#define MODEL_TIME_SCALE {_c_number(time_scale)}",
+        f"#define NUMBER_OF_VARIABLES {len(variables)}",
+        f"#define NUMBER_OF_REALS {counters['Real']}",
+        f"#define NUMBER_OF_INTEGERS {counters['Integer']}",
+        f"#define NUMBER_OF_BOOLEANS {counters['Boolean']}",
+        "",
+        *defines,
+        "",
+        "#ifdef MODEL_CONFIG_TABLES",
+        "/* name, unit, type, kind, bounds, slot, lower, upper (see model.h) */",
+        "static const VariableInfo MODEL_VARIABLES[NUMBER_OF_VARIABLES] = {",
+        *entries,
+        "};",
+    ]
+    for type_name, c_type, fmt in (("Real", "double", _c_number), ("Integer", "int32_t", lambda v: str(int(v))),
+                                   ("Boolean", "int32_t", lambda v: "1" if v else "0")):
+        values = starts[type_name]
+        names = [x.name for x in variables if x.type == type_name]
+        lines.append(f"static const {c_type} {type_name.upper()}_START[{max(len(values), 1)}] = {{")
+        lines += [f"    {fmt(v)}, /* {n} */" for v, n in zip(values, names)] or ["    0 /* none */"]
+        lines.append("};")
+    lines += ["#endif", "", "#endif", ""]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------- compiling
+
+def _fmi_include_dir():
+    return Path(fmpy.__file__).resolve().parent / "c-code"
+
+
+def _run(command, cwd):
+    try:
+        result = subprocess.run(command, cwd=cwd, capture_output=True, text=True, check=False)
+    except OSError as error:
+        raise CompilerNotFoundError(f"could not run the C compiler {command[0]!r}: {error}") from error
+    return result
+
+
+def _compile_one(command, flags, sources, output, cwd):
+    full = list(command) + list(COMPILE_FLAGS) + list(flags) + [
+        f"-ffile-prefix-map={cwd}=.", "-I.", f"-I{_fmi_include_dir()}", "-o", output, *sources]
+    result = _run(full, cwd)
+    if result.returncode != 0 or not (cwd / output).is_file():
+        raise CompilationError(full, result.stdout + result.stderr)
+    if result.stderr.strip():  # the sources are warning-free under gcc and zig cc: a warning is a defect
+        raise CompilationError(full, "warnings (the build treats them as errors):\n" + result.stderr)
+    return (cwd / output).read_bytes()
+
+
+def _universal_mach_o(slices):
+    """A fat (universal) Mach-O file of thin slices [(cputype, cpusubtype, bytes)], 2^14-aligned."""
+    align = 14
+    offset = 1 << align
+    header = struct.pack(">II", 0xCAFEBABE, len(slices))
+    body = b""
+    for cputype, subtype, data in slices:
+        header += struct.pack(">iiIII", cputype, subtype, offset + len(body), len(data), align)
+        body += data
+        body += b"\0" * ((-len(body)) % (1 << align))
+    return header + b"\0" * (offset - len(header)) + body
+
+
+def _thin_mach_o_cpu(data):
+    magic, cputype, subtype = struct.unpack("<Iii", data[:12])
+    if magic != 0xFEEDFACF:
+        raise CompilationError(["zig cc"], "the macOS build is not a 64-bit Mach-O file")
+    return cputype, subtype
+
+
+def _compile(platform, sources, header, model_identifier, system_compiler):
+    """The library for one platform from ``sources`` ({name: bytes}) and the header."""
+    target = PLATFORMS[platform]
+    with tempfile.TemporaryDirectory(prefix="armcosim_native_fmu_") as tmp:
+        tmp = Path(tmp)
+        for name, data in sources.items():
+            (tmp / name).write_bytes(data)
+        (tmp / CONFIG_HEADER_NAME).write_bytes(header)
+        c_files = [name for name in sources if name.endswith(".c")]
+        output = model_identifier + target.suffix
+        if target.native and system_compiler is not None:
+            flags = ["-fPIC", "-s"] if platform == "linux64" else []
+            return _compile_one(system_compiler, flags, c_files + ["-lm"], output, tmp)
+        zig = zig_compiler()
+        built = []
+        for zig_target in target.zig_targets:
+            flags = ["-target", zig_target]
+            libraries = []
+            if platform == "linux64":
+                flags += ["-fPIC", "-s"]
+                libraries = ["-lm"]
+            elif platform == "win64":
+                flags += ["-s"]
+            name = f"{zig_target}_{output}"
+            built.append(_compile_one(zig, flags, c_files + libraries, name, tmp))
+        if len(built) == 1:
+            return built[0]
+        return _universal_mach_o([(*_thin_mach_o_cpu(data), data) for data in built])
+
+
+def _package_version():
+    try:
+        return version("planar-arm-cosim")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _guid(parts):
+    digest = hashlib.sha256()
+    for part in parts:
+        digest.update(len(part).to_bytes(8, "little"))
+        digest.update(part)
+    return f"{{{uuid.uuid5(uuid.NAMESPACE_URL, 'urn:planar-arm-cosim:native-fmu:' + digest.hexdigest())}}}"
+
+
+def write_native_fmu(
+    path,
+    *,
+    model_identifier,
+    model_source,
+    variables,
+    description,
+    log_categories,
+    default_experiment,
+    co_simulation=True,
+    model_exchange=False,
+    number_of_states=0,
+    number_of_event_indicators=0,
+    platforms=None,
+    compiler=None,
+):
+    """Write a native FMI 2.0 FMU: the C layer, the model ``model_source`` and its variable table.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.fmu`` to write (its folder must exist; an existing file is replaced).
+    model_identifier : str
+        A C identifier: the libraries' name and the modelName.
+    model_source : str
+        The model's C file in ``fmu_src/c`` (e.g. ``"planar_arm.c"``).
+    variables : sequence of armcosim_model_description.Var
+        The table: value references follow its order.
+    description : str
+    log_categories : sequence of (name, description)
+    default_experiment : (start, stop, step)
+        The step is also the time scale of fmi2DoStep's continuity check.
+    co_simulation, model_exchange : bool
+        The interfaces the model implements (``model_source`` must define the ME functions of
+        model.h for ``model_exchange``).
+    number_of_states, number_of_event_indicators : int
+        Model Exchange.
+    platforms : sequence of str or str, optional
+        Some of :data:`PLATFORMS` (default all); a comma-separated string is accepted.
+    compiler : str or sequence of str, optional
+        The system C compiler for this machine's platform (default: ``$CC``, ``cc``, ``gcc``, ``clang``;
+        Zig's if there is none).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    NativeFmuError
+        A bad identifier, platform, or variable table.
+    CompilerNotFoundError
+        No C compiler for a platform asked for.
+    CompilationError
+        A compiler failed or warned (its output included).
+    """
+    problems = []
+    if not (isinstance(model_identifier, str) and _IDENTIFIER.match(model_identifier)):
+        problems.append(f"model_identifier must be a C identifier (letters, digits, _; not starting with a digit), "
+                        f"got {model_identifier!r}")
+    try:
+        platforms = check_platforms(platforms)
+    except UnsupportedPlatformError as error:
+        problems.extend(error.problems)
+    if problems:
+        raise NativeFmuError(problems)
+    native = _this_platform()
+    system_compiler = None
+    if native in platforms:
+        try:
+            system_compiler = find_c_compiler(compiler)
+        except CompilerNotFoundError:
+            if compiler is not None:
+                raise
+            zig_compiler()  # no system compiler: Zig builds this platform too, if it is there
+    sources = {name: c_source_path(name).read_bytes() for name in LAYER_SOURCES + (model_source,)}
+    interfaces = {}
+    source_files = [LAYER_SOURCES[0], model_source]
+    if model_exchange:
+        interfaces["model_exchange"] = {"modelIdentifier": model_identifier, "needsExecutionTool": "false",
+                                        **description_writer.MODEL_EXCHANGE_CAPABILITIES, "SourceFiles": source_files}
+    if co_simulation:
+        interfaces["co_simulation"] = {"modelIdentifier": model_identifier, "needsExecutionTool": "false",
+                                       **description_writer.CO_SIMULATION_CAPABILITIES, "SourceFiles": source_files}
+
+    def texts(guid):
+        header = config_header(variables, guid, model_identifier, default_experiment[2], co_simulation,
+                               model_exchange, number_of_states, number_of_event_indicators).encode("utf-8")
+        root = description_writer.model_description(
+            model_name=model_identifier, guid=guid, description=description, variables=variables,
+            generation_tool="planar-arm-cosim cosim.fmi.native_fmu (native C, FMI 2.0)",
+            log_categories=log_categories, default_experiment=default_experiment, version=_package_version(),
+            number_of_event_indicators=number_of_event_indicators, **interfaces)
+        return header, description_writer.to_bytes(root)
+
+    header, xml = texts(_GUID_PLACEHOLDER)
+    guid = _guid([sources[name] for name in sorted(sources)] + [header, xml])
+    header, xml = texts(guid)
+    entries = [("modelDescription.xml", xml), (f"sources/{CONFIG_HEADER_NAME}", header)]
+    entries += [(f"sources/{name}", data) for name, data in sources.items()]
+    for platform in platforms:
+        library = _compile(platform, sources, header, model_identifier, system_compiler)
+        entries.append((f"binaries/{platform}/{model_identifier}{PLATFORMS[platform].suffix}", library))
+    return write_zip_entries(sorted(entries), path)
+
+
+# ---------------------------------------------------------------------------------- the controller
 
 class _Design(NamedTuple):
     A: np.ndarray
@@ -315,8 +662,9 @@ def _validate(A, B, C, S0, sample_period, theta_eq, model_identifier, informatio
         if not isinstance(entry, ReadOnlyValue):
             entry = ReadOnlyValue(entry)
         value = _real(f"information[{name!r}]", entry.value, problems)
-        if entry.unit is not None and entry.unit not in _UNITS:
-            problems.append(f"information[{name!r}]: unit {entry.unit!r} is not one of {sorted(_UNITS)}")
+        if entry.unit is not None and entry.unit not in description_writer.UNITS:
+            problems.append(f"information[{name!r}]: unit {entry.unit!r} is not one of "
+                            f"{sorted(description_writer.UNITS)}")
             continue
         if value is not None:
             info.append((name, ReadOnlyValue(value, entry.unit, str(entry.description))))
@@ -324,8 +672,6 @@ def _validate(A, B, C, S0, sample_period, theta_eq, model_identifier, informatio
         raise InvalidControllerDataError(problems)
     return _Design(A_, B_, C_, S0_, T, theta, tuple(info))
 
-
-# ---------------------------------------------------------------------------------- generated text
 
 def _format_poles(poles):
     parts = []
@@ -339,235 +685,11 @@ def _default_description(design, poles):
     text = (
         f"Sampled-data controller in delta form with {design.ns} states, sample period T = {design.T!r} s: "
         f"s(k+1) = s(k) + T (A s(k) + B e(k)), u = C s, s(0) = S0 e(0), "
-        f"e = [y1 - theta1_eq, y2 - theta2_eq, v1 - theta1_eq, v2 - theta2_eq]"
+        f"e = [{', '.join(controller_table.E_LABELS)}]"
     )
     if poles is not None:
         text += f"; design poles: {_format_poles(poles)}"
     return text
-
-
-def _data_header(design, guid, model_identifier):
-    ns = design.ns
-    values = design.parameter_values()
-    lines = [
-        f"/* {DATA_HEADER_NAME} -- the frozen design of {model_identifier}.",
-        " * Generated by cosim.fmi.native_fmu (planar-arm-cosim); do not edit.",
-        " * Numbers are Python repr()s: they read back to the same doubles. */",
-        "#ifndef DISCRETE_CONTROLLER_DATA_H",
-        "#define DISCRETE_CONTROLLER_DATA_H",
-        "",
-        f'#define DC_GUID "{guid}"',
-        f"#define DC_NS {ns}",
-        f"#define DC_NP {len(values)}",
-        f"#define DC_N_INFO {len(design.information)}",
-        "",
-        "/* theta1_eq, theta2_eq [rad], sample_period [s], then A, B, C, S0 row by row */",
-        "static const double DC_PARAMETER_START[DC_NP] = {",
-    ]
-    lines.append(f"    /* theta_eq, sample_period */ {values[0]!r}, {values[1]!r}, {values[2]!r},")
-    offset = 3
-    for matrix, rows, cols in (("A", ns, ns), ("B", ns, 4), ("C", 2, ns), ("S0", ns, 4)):
-        for i in range(rows):
-            row = ", ".join(repr(v) for v in values[offset: offset + cols])
-            lines.append(f"    /* {matrix}[{i + 1},1..{cols}] */ {row},")
-            offset += cols
-    lines.append("};")
-    lines.append("")
-    if design.information:
-        lines.append("static const double DC_INFO[DC_N_INFO] = {")
-        lines += [f"    /* {name} */ {entry.value!r}," for name, entry in design.information]
-        lines.append("};")
-        lines.append("static const char *const DC_INFO_NAMES[DC_N_INFO] = {")
-        lines += [f'    "{name}",' for name, _ in design.information]
-        lines.append("};")
-    else:
-        lines.append("static const double DC_INFO[1] = {0.0}; /* no information values */")
-        lines.append('static const char *const DC_INFO_NAMES[1] = {""};')
-    lines += ["", "#endif", ""]
-    return "\n".join(lines)
-
-
-def _package_version():
-    try:
-        return version("planar-arm-cosim")
-    except PackageNotFoundError:
-        return "unknown"
-
-
-def _model_description(design, guid, model_identifier, description, default_stop_time):
-    ns = design.ns
-    root = Element(
-        "fmiModelDescription",
-        {
-            "fmiVersion": "2.0",
-            "modelName": model_identifier,
-            "guid": guid,
-            "description": description,
-            "author": "planar-arm-cosim",
-            "version": _package_version(),
-            "generationTool": "planar-arm-cosim cosim.fmi.native_fmu (native C, FMI 2.0 co-simulation)",
-            "variableNamingConvention": "structured",
-            "numberOfEventIndicators": "0",
-        },
-    )
-    cs = SubElement(
-        root,
-        "CoSimulation",
-        {
-            "modelIdentifier": model_identifier,
-            "needsExecutionTool": "false",
-            "canHandleVariableCommunicationStepSize": "true",
-            "canInterpolateInputs": "false",
-            "maxOutputDerivativeOrder": "0",
-            "canRunAsynchronuously": "false",
-            "canBeInstantiatedOnlyOncePerProcess": "false",
-            "canNotUseMemoryManagementFunctions": "true",
-            "canGetAndSetFMUstate": "true",
-            "canSerializeFMUstate": "true",
-            "providesDirectionalDerivative": "false",
-        },
-    )
-    SubElement(SubElement(cs, "SourceFiles"), "File", {"name": C_SOURCE_NAME})
-
-    units = ["rad", "s", "V"] + [e.unit for _, e in design.information if e.unit is not None]
-    unit_definitions = SubElement(root, "UnitDefinitions")
-    for name in sorted(set(units)):
-        exponents, display_units = _UNITS[name]
-        unit = SubElement(unit_definitions, "Unit", {"name": name})
-        SubElement(unit, "BaseUnit", {b: str(exponents[b]) for b in _BASE_UNIT_ORDER if b in exponents})
-        for display, factor in display_units:
-            SubElement(unit, "DisplayUnit", {"name": display, "factor": repr(factor)})
-    categories = SubElement(root, "LogCategories")
-    for name, text in _LOG_CATEGORIES:
-        SubElement(categories, "Category", {"name": name, "description": text})
-    SubElement(
-        root,
-        "DefaultExperiment",
-        {"startTime": "0.0", "stopTime": repr(float(default_stop_time)), "stepSize": repr(design.T)},
-    )
-
-    variables = SubElement(root, "ModelVariables")
-    index = {}
-
-    def add(name, causality, variability, text, start=None, unit=None, initial=None):
-        attributes = {"name": name, "valueReference": str(len(index)), "description": text,
-                      "causality": causality, "variability": variability}
-        if initial is not None:
-            attributes["initial"] = initial
-        element = SubElement(variables, "ScalarVariable", attributes)
-        real = {}
-        if unit is not None:
-            real["unit"] = unit
-            if unit == "rad":
-                real["displayUnit"] = "deg"
-        if start is not None:
-            real["start"] = repr(float(start))
-        SubElement(element, "Real", real)
-        index[name] = len(index) + 1
-
-    theta1, theta2 = design.theta_eq
-    for name, start, text in (
-        ("v1", theta1, "commanded angle of joint 1"),
-        ("v2", theta2, "commanded angle of joint 2"),
-        ("y1", theta1, "measured angle of joint 1"),
-        ("y2", theta2, "measured angle of joint 2"),
-    ):
-        add(name, "input", "continuous", f"{text} (absolute; sampled at the sample instants)", start, "rad")
-    for name in OUTPUT_NAMES:
-        add(name, "output", "discrete", f"drive voltage {name[1]}: u = C s, held between sample instants",
-            unit="V", initial="calculated")
-    values = design.parameter_values()
-    add("theta1_eq", "parameter", "fixed", "design equilibrium of joint 1 (subtracted from v1, y1)",
-        values[0], "rad", "exact")
-    add("theta2_eq", "parameter", "fixed", "design equilibrium of joint 2 (subtracted from v2, y2)",
-        values[1], "rad", "exact")
-    add("sample_period", "parameter", "fixed", "sample period T; communication steps T or T/k", values[2],
-        "s", "exact")
-    offset = 3
-    texts = {
-        "A": lambda i, j: f"A[{i},{j}] of s(k+1) = s(k) + T (A s(k) + B e(k)) [1/s]",
-        "B": lambda i, j: f"B[{i},{j}]: s{i} per second and unit of e{j} = {_E_LABELS[j - 1]}",
-        "C": lambda i, j: f"C[{i},{j}] of u = C s: u{i} per unit of s{j} [V]",
-        "S0": lambda i, j: f"S0[{i},{j}] of s(0) = S0 e(0): s{i} per unit of e{j} = {_E_LABELS[j - 1]}",
-    }
-    for matrix, rows, cols in (("A", ns, ns), ("B", ns, 4), ("C", 2, ns), ("S0", ns, 4)):
-        for i in range(rows):
-            for j in range(cols):
-                add(f"{matrix}[{i + 1},{j + 1}]", "parameter", "fixed", texts[matrix](i + 1, j + 1),
-                    values[offset], None, "exact")
-                offset += 1
-    for name, entry in design.information:
-        add(name, "calculatedParameter", "fixed", entry.description or f"{name} (read-only)",
-            unit=entry.unit, initial="calculated")
-
-    structure = SubElement(root, "ModelStructure")
-    outputs = SubElement(structure, "Outputs")
-    for name in OUTPUT_NAMES:
-        SubElement(outputs, "Unknown", {"index": str(index[name]), "dependencies": ""})
-    initial = SubElement(structure, "InitialUnknowns")
-    # in initialization mode u = C S0 e(inputs, theta_eq)
-    knowns = list(INPUT_NAMES) + ["theta1_eq", "theta2_eq"]
-    knowns += [n for n in index if n.startswith(("C[", "S0["))]
-    dependencies = " ".join(str(i) for i in sorted(index[n] for n in knowns))
-    for name in OUTPUT_NAMES:
-        SubElement(initial, "Unknown", {"index": str(index[name]), "dependencies": dependencies})
-    for name, _ in design.information:
-        SubElement(initial, "Unknown", {"index": str(index[name]), "dependencies": ""})
-    indent(root, "  ")
-    return tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
-
-
-def _guid(source, header, xml):
-    digest = hashlib.sha256()
-    for part in (source, header, xml):
-        digest.update(len(part).to_bytes(8, "little"))
-        digest.update(part)
-    return f"{{{uuid.uuid5(uuid.NAMESPACE_URL, 'urn:planar-arm-cosim:native-fmu:' + digest.hexdigest())}}}"
-
-
-# ---------------------------------------------------------------------------------- build
-
-def _fmi_include_dir():
-    return Path(fmpy.__file__).resolve().parent / "c-code"
-
-
-def _binary_folder():
-    """(FMI 2.0 platform folder, library suffix) of this machine."""
-    machine = platform.machine().lower()
-    bits = "64" if sys.maxsize > 2**32 else "32"
-    if sys.platform.startswith("linux"):
-        return f"linux{bits}", ".so"
-    if sys.platform == "darwin":
-        return f"darwin{bits}", ".dylib"
-    raise UnsupportedPlatformError(
-        f"building the binary on {sys.platform} ({machine}) is not supported by this builder; "
-        "the FMU's sources/ compile with `python -m fmpy compile`"
-    )
-
-
-def _compile(command, source, header, model_identifier, suffix):
-    include = _fmi_include_dir()
-    with tempfile.TemporaryDirectory(prefix="armcosim_native_fmu_") as tmp:
-        tmp = Path(tmp)
-        (tmp / C_SOURCE_NAME).write_bytes(source)
-        (tmp / DATA_HEADER_NAME).write_bytes(header)
-        library = model_identifier + suffix
-        full = list(command) + list(COMPILE_FLAGS) + [
-            f"-ffile-prefix-map={tmp}=.",
-            "-I.",
-            f"-I{include}",
-            "-o",
-            library,
-            C_SOURCE_NAME,
-            "-lm",
-        ]
-        try:
-            result = subprocess.run(full, cwd=tmp, capture_output=True, text=True, check=False)
-        except OSError as error:
-            raise CompilerNotFoundError(f"could not run the C compiler {command[0]!r}: {error}") from error
-        if result.returncode != 0 or not (tmp / library).is_file():
-            raise CompilationError(full, result.stdout + result.stderr)
-        return (tmp / library).read_bytes()
 
 
 def write_discrete_controller_fmu(
@@ -584,8 +706,12 @@ def write_discrete_controller_fmu(
     information: Mapping[str, object] | None = None,
     default_stop_time=1.0,
     compiler=None,
+    platforms=None,
 ):
     """Write a native FMI 2.0 co-simulation FMU of ``s(k+1) = s(k) + T (A s(k) + B e(k))``, ``u = C s``.
+
+    The design (theta_eq, T, A, B, C, S0) is frozen into the FMU as constants: readable, and refused
+    by fmi2SetReal with fmi2Error naming the design's value (fmu_src.discrete_controller_variables).
 
     Parameters
     ----------
@@ -616,7 +742,9 @@ def write_discrete_controller_fmu(
     default_stop_time : float
         The DefaultExperiment's stopTime [s].
     compiler : str or sequence of str, optional
-        C compiler command (default: ``$CC``, ``cc``, ``gcc``, ``clang``).
+        The system C compiler (default: ``$CC``, ``cc``, ``gcc``, ``clang``).
+    platforms : sequence of str, optional
+        Some of :data:`PLATFORMS` (default all three).
 
     Returns
     -------
@@ -632,19 +760,17 @@ def write_discrete_controller_fmu(
         No C compiler.
     CompilationError
         The compiler failed (its output included).
-    UnsupportedPlatformError
-        Not Linux or macOS.
 
     Examples
     --------
     >>> import pathlib, tempfile, zipfile, numpy as np
     >>> with tempfile.TemporaryDirectory() as folder:
     ...     fmu = write_discrete_controller_fmu(pathlib.Path(folder) / "C.fmu", -10 * np.eye(2), np.ones((2, 4)),
-    ...                                         np.eye(2), np.zeros((2, 4)), 1e-3, (0.5, 0.0))
+    ...                                         np.eye(2), np.zeros((2, 4)), 1e-3, (0.5, 0.0), platforms=["linux64"])
     ...     names = zipfile.ZipFile(fmu).namelist()
     >>> names  # doctest: +NORMALIZE_WHITESPACE
     ['binaries/linux64/DigitalPolePlacementControllerC.so', 'modelDescription.xml',
-     'sources/discrete_controller.c', 'sources/discrete_controller_data.h']
+     'sources/discrete_controller.c', 'sources/fmi2_functions.c', 'sources/model.h', 'sources/model_config.h']
     """
     problems = []
     stop = _real("default_stop_time", default_stop_time, problems)
@@ -666,22 +792,12 @@ def write_discrete_controller_fmu(
         raise InvalidControllerDataError(error.problems + problems) from None
     if problems:
         raise InvalidControllerDataError(problems)
-    command = find_c_compiler(compiler)
-    folder, suffix = _binary_folder()
     if description is None:
         description = _default_description(design, poles)
-
-    source = c_source_path().read_bytes()
-    header = _data_header(design, _GUID_PLACEHOLDER, model_identifier).encode("utf-8")
-    xml = _model_description(design, _GUID_PLACEHOLDER, model_identifier, description, stop)
-    guid = _guid(source, header, xml)
-    header = _data_header(design, guid, model_identifier).encode("utf-8")
-    xml = _model_description(design, guid, model_identifier, description, stop)
-    library = _compile(command, source, header, model_identifier, suffix)
-    entries = [
-        ("modelDescription.xml", xml),
-        (f"sources/{C_SOURCE_NAME}", source),
-        (f"sources/{DATA_HEADER_NAME}", header),
-        (f"binaries/{folder}/{model_identifier}{suffix}", library),
-    ]
-    return write_zip_entries(entries, path)
+    variables = controller_table.discrete_controller_variables(design.ns, design.theta_eq, design.parameter_values(),
+                                                               design.information)
+    return write_native_fmu(
+        path, model_identifier=model_identifier, model_source=C_SOURCE_NAME, variables=variables,
+        description=description, log_categories=controller_table.LOG_CATEGORIES,
+        default_experiment=(0.0, stop, design.T), platforms=platforms, compiler=compiler,
+    )

@@ -33,7 +33,8 @@ def _information(design, poles, observer_poles):
 
 
 def export_c_controller(out_dir, theta_eq, sample_period, poles=THESIS_POLES, observer_poles=THESIS_OBSERVER_POLES,
-                        method="delta", params=None, stop_time=15.0):
+                        method="delta", params=None, stop_time=15.0, delay_observer_poles=(0.0, 0.0, 0.0, 0.0),
+                        platforms=None):
     """Write ``out_dir/DigitalPolePlacementControllerC.fmu`` for a design at ``theta_eq``.
 
     Parameters
@@ -44,10 +45,12 @@ def export_c_controller(out_dir, theta_eq, sample_period, poles=THESIS_POLES, ob
         The design equilibrium [rad] (theta1_eq only offsets the angles; the design uses theta2_eq).
     sample_period : float
         T [s].
-    poles, observer_poles, method, params
+    poles, observer_poles, method, params, delay_observer_poles
         As :func:`controller_fmu.digital_design`.
     stop_time : float
         The FMU's DefaultExperiment stopTime [s].
+    platforms : sequence of str, optional
+        Binaries to build (:data:`cosim.fmi.native_fmu.PLATFORMS`; default all).
 
     Returns
     -------
@@ -62,20 +65,24 @@ def export_c_controller(out_dir, theta_eq, sample_period, poles=THESIS_POLES, ob
         From the build.
     """
     design = digital_design(theta_eq[1], sample_period, poles=poles, observer_poles=observer_poles, method=method,
-                            params=params)
+                            params=params, delay_observer_poles=delay_observer_poles)
     poles_text = ", ".join(f"{complex(p).real:g}{complex(p).imag:+g}j" for p in poles)
     observer_text = ", ".join(f"{complex(p).real:g}" for p in observer_poles)
+    if method == "delta":  # the redesign adds 4 roots of |Q(delta)| (Z1, Z2); the emulations none
+        delay_text = ", ".join(f"{complex(p).real:g}{complex(p).imag:+g}j" if complex(p).imag else
+                               f"{complex(p).real:g}" for p in delay_observer_poles)
+        observer_text += f" and {len(delay_observer_poles)} delay observer poles at z = {delay_text}"
     description = (
         f"Digital pole-placement controller for the planar arm (Doustmohammadi 1991), native C: the "
         f"{method} design at theta_eq = ({np.degrees(theta_eq[0]):g}, {np.degrees(theta_eq[1]):g}) deg for the "
-        f"sample period T = {sample_period:g} s, frozen; closed-loop poles (s-plane) {poles_text}; roots of |Q| "
-        f"{observer_text} and 2 delay observer poles at z = 0. Samples v, y every T, holds u; the communication "
-        f"step must be T or T/k. Couple it with a plant that holds its inputs."
+        f"sample period T = {sample_period:g} s, frozen (theta_eq, T and the matrices are constants); closed-loop "
+        f"poles (s-plane) {poles_text}; roots of |Q| {observer_text}. Samples v, y every T, holds u; the "
+        f"communication step must be T or T/k. Couple it with a plant that holds its inputs."
     )
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     return write_discrete_controller_fmu(
         out_dir / f"{DEFAULT_MODEL_IDENTIFIER}.fmu", design.A, design.B, design.C, design.initial_state_map,
         sample_period, theta_eq, description=description, poles=list(poles),
-        information=_information(design, poles, observer_poles), default_stop_time=stop_time,
+        information=_information(design, poles, observer_poles), default_stop_time=stop_time, platforms=platforms,
     )

@@ -193,7 +193,7 @@ def test_model_description(md):
     assert md.fmiVersion == "2.0" and cs.modelIdentifier == native_fmu.DEFAULT_MODEL_IDENTIFIER
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate and cs.canHandleVariableCommunicationStepSize
     assert not cs.needsExecutionTool
-    assert source_files(md) == ["discrete_controller.c"]
+    assert source_files(md) == ["fmi2_functions.c", "discrete_controller.c"]
     assert float(md.defaultExperiment.stepSize) == T
     assert "T = 0.001 s" in md.description and "-3.2-0.2j, -3.2+0.2j, -900.0" in md.description
     units = {u.name: [d.name for d in u.displayUnits] for u in md.unitDefinitions}
@@ -208,15 +208,15 @@ def test_model_description(md):
     assert [v.valueReference for v in md.modelVariables] == list(range(len(md.modelVariables)))
     assert [v.name for v in md.modelVariables[6:-2]] == native_fmu.parameter_names(NS)
     assert all(v.description for v in md.modelVariables)
-    for v in md.modelVariables[6:-2]:
-        assert (v.causality, v.variability, v.initial) == ("parameter", "fixed", "exact")
+    for v in md.modelVariables[6:-2]:  # the frozen design: constants (issue 14.1), not parameters
+        assert (v.causality, v.variability, v.initial) == ("local", "constant", "exact")
     assert variables["pole1_re"].causality == "calculatedParameter" and variables["pole1_re"].unit == "1/s"
     # after initialisation: no direct feedthrough; in initialisation: u = C S0 e(inputs)
     assert [(o.variable.name, o.dependencies) for o in md.outputs] == [("u1", []), ("u2", [])]
     initial = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns}
     assert set(initial) == {"u1", "u2", "pole1_re", "pole1_im"}
-    assert {"v1", "v2", "y1", "y2", "theta1_eq", "theta2_eq", "C[2,8]", "S0[8,4]"} <= initial["u1"]
-    assert "A[1,1]" not in initial["u1"] and initial["pole1_re"] == set()
+    # the design's numbers are constants, so only the inputs are knowns the initial u depends on
+    assert initial["u1"] == {"v1", "v2", "y1", "y2"} and initial["pole1_re"] == set()
 
 
 def test_frozen_values_reproduce_to_the_last_bit(md, new_controller):
@@ -229,6 +229,46 @@ def test_frozen_values_reproduce_to_the_last_bit(md, new_controller):
     c.fmu.enterInitializationMode()
     read = np.array(c.fmu.getReal(list(range(6, len(md.modelVariables)))))
     assert read.tobytes() == expected.tobytes()
+
+
+@pytest.mark.parametrize("name, value", [("sample_period", 2e-3), ("theta1_eq", 0.0), ("theta2_eq", 0.3),
+                                         ("A[1,1]", 0.0), ("B[2,3]", 1.0), ("C[1,1]", 0.0), ("S0[1,1]", 1.0)])
+@pytest.mark.parametrize("when", ["instantiated", "initialization"])
+def test_the_frozen_design_cannot_be_changed(md, new_controller, name, value, when):
+    """Issue 14.1: the C equations run the design they were built with, so a value of the design is a
+    constant the FMU refuses to change (fmi2Error naming the design's value), not a parameter that
+    answers fmi2OK and leaves the equations running another design."""
+    variable = {v.name: v for v in md.modelVariables}[name]
+    assert (variable.causality, variable.variability) == ("local", "constant")
+    c = new_controller()
+    if when == "initialization":
+        c.fmu.setupExperiment(startTime=0.0)
+        c.fmu.enterInitializationMode()
+    with pytest.raises(FMICallException) as caught:
+        c.fmu.setReal([variable.valueReference], [value])
+    assert caught.value.status == FMI2_ERROR
+    design_value = variable.start
+    text = c.errors()[-1][1]
+    assert f"{name} is a constant of this FMU: its value is {float(design_value)!r}" in text, text
+    assert "cannot be changed" in text
+
+
+def test_a_loop_that_asks_for_another_sample_period_is_refused(fmu, tmp_path):
+    """Issue 14.1's case: sample_period = 2 ms before initialisation used to return fmi2OK while the C
+    equations kept T = 1 ms; now our master stops at the first call, with the FMU's reason."""
+    from cosim.errors import CoSimulationError
+    from cosim.fmi.master import Master
+    from cosim.fmi.system import Component, SystemDescription
+
+    system = SystemDescription(components=(Component("controller", fmu, {"sample_period": 2e-3}),),
+                               connections=(), inputs={"v1": "controller.v1"})
+    master = Master(system)
+    try:
+        with pytest.raises(CoSimulationError, match=r"sample_period is a constant of this FMU: its value is 0\.001 s"):
+            master.simulate(4e-3, 2e-3, 2e-3, lambda times: {"v1": np.full(len(times), THETA_EQ[0])},
+                            ["controller.u1"])
+    finally:
+        master.free()
 
 
 # ------------------------------------------------------------------------------ 2. numerics
@@ -363,10 +403,9 @@ def _bad_log_category(c):
     "provoke, message",
     [
         (_bad_nan_input, "fmi2SetReal: v1 must be a finite number, got nan"),
-        (_bad_inf_parameter, "fmi2SetReal: A[1,1] must be a finite number, got inf"),
-        (_bad_sample_period, "sample_period must be > 0 s, got 0 s"),
-        (_bad_parameter_after_init, ("sample_period is a fixed parameter: it can be set only before "
-                                     "fmi2ExitInitializationMode")),
+        (_bad_inf_parameter, "fmi2SetReal: A[1,1] is a constant of this FMU: its value is "),
+        (_bad_sample_period, "sample_period is a constant of this FMU: its value is 0.001 s"),
+        (_bad_parameter_after_init, "sample_period is a constant of this FMU: its value is 0.001 s"),
         (_bad_step_fraction, ("communicationStepSize 0.0003 s does not fit sample_period 0.001 s: "
                               "use 0.001 s or 0.001/k s")),
         (_bad_negative_step, "communicationStepSize must be a finite number > 0 s, got -0.001 s"),
@@ -547,7 +586,8 @@ def test_archive_contents(fmu, md):
         names = archive.namelist()
         library = archive.read(f"binaries/linux64/{md.coSimulation.modelIdentifier}.so")
     assert names == sorted(names)
-    assert "sources/discrete_controller.c" in names and "sources/discrete_controller_data.h" in names
+    assert {"sources/discrete_controller.c", "sources/fmi2_functions.c", "sources/model.h",
+            "sources/model_config.h"} <= set(names)
     assert all(f"sources/{s}" in names for s in source_files(md))
     assert not [n for n in names if n.endswith((".py", ".pyc")) or "__pycache__" in n]
     assert b"libpython" not in library and b"Py_Initialize" not in library
@@ -568,9 +608,23 @@ def test_library_needs_no_python(unzipped, md):
     assert all(name.startswith("fmi2") for name in exported), exported
 
 
+def _entries(path):
+    with zipfile.ZipFile(path) as archive:
+        return {info.filename: (archive.read(info), info.date_time, info.external_attr)
+                for info in archive.infolist()}
+
+
 def test_build_is_deterministic_and_the_guid_follows_the_content(fmu, tmp_path):
+    """Every entry is the same bytes in a second build, but the macOS library: Zig's Mach-O linker
+    writes a random LC_UUID (and signs the arm64 slice over it), so those bytes differ; its size does not."""
     again = build(tmp_path / "again.fmu")
-    assert again.read_bytes() == fmu.read_bytes()
+    first, second = _entries(fmu), _entries(again)
+    assert list(first) == list(second)
+    for name in first:
+        if name.startswith("binaries/darwin64/"):
+            assert len(first[name][0]) == len(second[name][0])
+        else:
+            assert first[name] == second[name], name
     A, B, C, S0 = DESIGN
     A = A.copy()
     A[3, 5] = np.nextafter(A[3, 5], np.inf)
