@@ -40,6 +40,9 @@ __all__ = [
     "planar_arm_variables",
     "planar_arm_c_variables",
     "ARM_STATES",
+    "PLANAR_ARM_C_DESCRIPTION",
+    "PLANAR_ARM_C_LOG_CATEGORIES",
+    "DEFAULT_EXPERIMENT",
 ]
 
 #: ArmParameters fields that are FMU parameters: Table II.1's, then those added since (appended).
@@ -179,3 +182,22 @@ def planar_arm_c_variables():
         md.real_local("der(x5)", "rad/s", "x5' = kv u1 (Fig. II.1)", derivative=states[4], depends_on=("u1",)),
         md.real_local("der(x6)", "rad/s", "x6' = kv u2 (Fig. II.1)", derivative=states[5], depends_on=("u2",)),
     ]
+
+
+#: PlanarArmC's model description text.
+PLANAR_ARM_C_DESCRIPTION = (
+    "Nonlinear two-link planar arm driven by two stepper motors (Doustmohammadi 1991, Ch. II), native C: "
+    "PlanarArm's variables, parameters and equations. Co-Simulation: RK4 substeps inside each communication "
+    "step, the drive angles exact for the held or extrapolated input (input_extrapolation_order). Model "
+    "Exchange: the six states theta1, theta2, omega1, omega2, x5, x6 and four event indicators where a "
+    "stepper's torque reaches +-tau_max (the kink of the saturated law and the slip criterion). Bad values "
+    "return fmi2Error with a logged message."
+)
+#: The log categories of PlanarArmC (those of the native C layer).
+PLANAR_ARM_C_LOG_CATEGORIES = (
+    ("logStatusError", "fmi2Error: a refused call (bad value, bad step, call in the wrong state); always on"),
+    ("logStatusDiscard", "fmi2Discard: status information that is not available"),
+    ("logEvents", "Model Exchange: a stepper leaving or re-entering its linear range (slip)"),
+)
+#: PlanarArm's DefaultExperiment (start, stop, step).
+DEFAULT_EXPERIMENT = (0.0, 6.0, 2.5e-4)

@@ -20,9 +20,12 @@ from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
-from .archive import write_zip_entries
+from fmu_src import armcosim_arm_variables
 
-__all__ = ["FMU_NAMES", "build_fmus"]
+from .archive import write_zip_entries
+from .native_fmu import write_native_fmu
+
+__all__ = ["FMU_NAMES", "NATIVE_FMU_NAMES", "build_fmus", "build_native_fmus"]
 
 # the installed (or checked-out) top level that holds plant_fmu, controller_fmu and fmu_src
 _REPO = Path(__file__).resolve().parents[2]
@@ -113,4 +116,54 @@ def build_fmus(out_dir, which=None):
             _rewrite_deterministically(raw, target)
             built[name] = target
             logger.info("built %s", target)
+    return built
+
+
+#: The native C FMUs of the arm: name -> (model file in fmu_src/c, its variable table and texts).
+_NATIVE_FMUS = {
+    "PlanarArmC": dict(
+        model_source="planar_arm.c",
+        variables=armcosim_arm_variables.planar_arm_c_variables,
+        description=armcosim_arm_variables.PLANAR_ARM_C_DESCRIPTION,
+        log_categories=armcosim_arm_variables.PLANAR_ARM_C_LOG_CATEGORIES,
+        default_experiment=armcosim_arm_variables.DEFAULT_EXPERIMENT,
+        model_exchange=True,
+        number_of_states=len(armcosim_arm_variables.ARM_STATES),
+        number_of_event_indicators=4,
+    ),
+}
+NATIVE_FMU_NAMES = tuple(_NATIVE_FMUS)
+
+
+def build_native_fmus(out_dir, platforms=None, compiler=None):
+    """Build the native C FMUs (PlanarArmC: Co-Simulation and Model Exchange) with the C layer.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder (created if missing); existing FMUs of the same names are overwritten.
+    platforms : sequence of str or str, optional
+        Binaries to build, some of :data:`cosim.fmi.native_fmu.PLATFORMS` (default all).
+    compiler : str, optional
+        The system C compiler for this machine's platform (default ``$CC``, ``cc``, ...; Zig's without one).
+
+    Returns
+    -------
+    dict of str -> pathlib.Path
+        FMU name -> path of the written ``.fmu``.
+
+    Raises
+    ------
+    cosim.fmi.native_fmu.NativeFmuError, CompilerNotFoundError, CompilationError
+        From the build.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    built = {}
+    for name, spec in _NATIVE_FMUS.items():
+        options = dict(spec)
+        options["variables"] = options["variables"]()
+        built[name] = write_native_fmu(out_dir / f"{name}.fmu", model_identifier=name, platforms=platforms,
+                                       compiler=compiler, **options)
+        logger.info("built %s", built[name])
     return built
