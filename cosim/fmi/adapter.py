@@ -12,6 +12,7 @@ fmi2Fatal no further call at all is made on it (FMI 2.0, section 2.1.3): :meth:`
 then only releases our side. pythonfmu 0.7.0 turns every exception of a Python slave into
 fmi2Fatal, so a refused input of our pythonfmu FMUs ends its instance this way.
 """
+import ctypes
 import math
 import shutil
 import tempfile
@@ -24,7 +25,7 @@ from fmpy.fmi2 import defaultCallbacks
 
 from cosim.errors import CoSimulationError, InputError, UnknownVariableError
 
-__all__ = ["FMI2_OK", "FMI2_WARNING", "FMI2_ERROR", "FMI2_FATAL", "FmuInstance", "RealAccessor"]
+__all__ = ["FMI2_OK", "FMI2_WARNING", "FMI2_ERROR", "FMI2_FATAL", "FmuInstance", "RealAccessor", "JacobiCalls"]
 
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = 0, 1, 2, 3, 4
 _STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
@@ -93,6 +94,8 @@ class FmuInstance:
         self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
         self._callbacks.freeMemory = defaultCallbacks.freeMemory
         library = self._slave.dll
+        self._library = library
+        self._handle = None
         self._do_step = library.fmi2DoStep
         self._get_real = library.fmi2GetReal
         self._set_real = library.fmi2SetReal
@@ -178,6 +181,7 @@ class FmuInstance:
                 f"{self.name}: fmi2Instantiate failed" + (f" ({reason})" if reason else f" ({error})")
             ) from error
         self._component = self._slave.component
+        self._handle = ctypes.c_void_p(self._component)
         self.instantiated = True
 
     def setup_experiment(self, start_time, stop_time=None):
@@ -239,3 +243,72 @@ class FmuInstance:
         status = self._set_real(self._component, accessor.references, accessor.count, accessor.values)
         if status > FMI2_WARNING:
             self._fail("fmi2SetReal", status, f"({', '.join(accessor.names)})")
+
+
+class JacobiCalls:
+    """The FMI calls of one Jacobi communication step over several instances, prebuilt.
+
+    ``fmi2DoStep`` of every instance, then ``fmi2GetReal`` of every connected source, then
+    ``fmi2SetReal`` of every target: the raw functions of each FMU's library without ctypes argtypes,
+    called with arguments built once (the instance handle, the value-reference and value arrays, and
+    two ``c_double`` that hold t and h) -- fmpy/examples/efficient_loops.py's advice, one C call per
+    FMI call and no per-call conversion. A target that takes a source's values in the source's order
+    shares its value array, so nothing is copied in Python. Every status is checked as in
+    :class:`FmuInstance` (above fmi2Warning: :class:`~cosim.errors.CoSimulationError` with the FMU's
+    reason).
+
+    Parameters
+    ----------
+    units : sequence of FmuInstance
+        Instantiated, in the order of their doSteps.
+    transfers : sequence of (FmuInstance, list of str, list of (FmuInstance, list of str, list of int))
+        Per source: its output names, and per target its input names and, for each, the index of the
+        source output it takes.
+    """
+
+    def __init__(self, units, transfers):
+        self._time = ctypes.c_double(0.0)
+        self._step = ctypes.c_double(0.0)
+        self._do_steps = [(unit._library["fmi2DoStep"], (unit._handle, self._time, self._step, 1), unit)
+                          for unit in units]
+        self._gets, self._sets, self._copies = [], [], []
+        self.outputs = []  # the value arrays of the sources, in transfer order
+        for source, names, targets in transfers:
+            accessor = source.real_accessor(names)
+            self.outputs.append(accessor.values)
+            self._gets.append((source._library["fmi2GetReal"],
+                               (source._handle, accessor.references, ctypes.c_size_t(accessor.count), accessor.values),
+                               source, accessor.names))
+            for target, target_names, indices in targets:
+                target_accessor = target.real_accessor(target_names)
+                if list(indices) == list(range(accessor.count)):
+                    values = accessor.values  # shared: the get fills what the set sends
+                else:
+                    values = target_accessor.values
+                    self._copies.append((values, accessor.values, list(enumerate(indices))))
+                self._sets.append((target._library["fmi2SetReal"],
+                                   (target._handle, target_accessor.references, ctypes.c_size_t(target_accessor.count),
+                                    values), target, target_accessor.names))
+
+    def do_step(self, time, step):
+        """fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true) of every instance."""
+        self._time.value = time
+        self._step.value = step
+        for function, arguments, unit in self._do_steps:
+            status = function(*arguments)
+            if status > FMI2_WARNING:
+                unit._fail("fmi2DoStep", status, f"(t = {time:.6g} s, h = {step:.3g} s)")
+
+    def exchange(self):
+        """Every get, then every set: no output is read after an input was written."""
+        for function, arguments, unit, names in self._gets:
+            status = function(*arguments)
+            if status > FMI2_WARNING:
+                unit._fail("fmi2GetReal", status, f"({', '.join(names)})")
+        for values, source, pairs in self._copies:
+            for j, index in pairs:
+                values[j] = source[index]
+        for function, arguments, unit, names in self._sets:
+            status = function(*arguments)
+            if status > FMI2_WARNING:
+                unit._fail("fmi2SetReal", status, f"({', '.join(names)})")

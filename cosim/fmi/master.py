@@ -17,7 +17,7 @@ import numpy as np
 
 from cosim.errors import CoSimulationError, InputError, UnknownVariableError
 
-from .adapter import FmuInstance
+from .adapter import FmuInstance, JacobiCalls
 from .system import Component, Connection, SystemDescription, field_names, split_address
 
 __all__ = [
@@ -147,6 +147,15 @@ class Master:
             component, variable = split_address(address)
             self._external[name] = (self.units[component], self.units[component].real_accessor([variable]))
 
+    def _transfers(self):
+        """The exchange as :class:`JacobiCalls` takes it."""
+        transfers = []
+        for source, accessor, targets in self._exchange.values():
+            transfers.append((source, list(accessor.names),
+                              [(target, list(target_accessor.names), indices)
+                               for target, indices, target_accessor in targets]))
+        return transfers
+
     def _exchange_from(self, source_component):
         if source_component not in self._exchange:
             return
@@ -272,13 +281,8 @@ class Master:
         rows.append(row)
         if writer is not None:
             writer(row)
-        do_steps = [unit.do_step for unit in self.units.values()]
-        gets = [(source.get_reals, accessor) for source, accessor, _ in self._exchange.values()]
-        sets = [
-            (accessor.values, [(target.set_reals, target_accessor, target_accessor.values, indices)
-                               for target, indices, target_accessor in targets])
-            for _, accessor, targets in self._exchange.values()
-        ]
+        calls = JacobiCalls(list(self.units.values()), self._transfers())
+        do_step, exchange = calls.do_step, calls.exchange
         external = self._external_groups(table)
         output_times = _output_times(start_time, stop_time, output_interval, breakpoints, fine_output)
         next_index = 1
@@ -292,8 +296,7 @@ class Master:
                     for j, column in enumerate(columns):
                         values[j] = column[k]
                     set_reals(accessor)
-            for do_step in do_steps:
-                do_step(time, step)
+            do_step(time, step)
             # Record before anything is set: an output read after an input was set would reflect
             # the new input (direct feedthrough), and the controller's K(s)u path uses the u read.
             if end >= next_output - tolerance or end >= stop_time - tolerance:
@@ -307,13 +310,7 @@ class Master:
                 if progress is not None and len(rows) % 50 == 0:
                     progress(end)
             # Jacobi: every output is read before any input is set (no get after a set).
-            for get_reals, accessor in gets:
-                get_reals(accessor)
-            for values, targets in sets:
-                for set_reals, target_accessor, target_values, indices in targets:
-                    for j, index in enumerate(indices):
-                        target_values[j] = values[index]
-                    set_reals(target_accessor)
+            exchange()
         self.terminate()
         dtype = [("time", np.float64)] + [(name, np.float64) for name in names]
         return np.array(rows, dtype=dtype)
