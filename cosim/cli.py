@@ -17,7 +17,14 @@ import numpy as np
 
 from controller_fmu import THESIS_OBSERVER_POLES, THESIS_POLES, manipulator_design
 from cosim.errors import CoSimulationError, InputError
-from cosim.fmi.build import FMU_NAMES, build_fmus
+from cosim.fmi.build import FMU_NAMES, build_fmus, build_native_fmus
+from cosim.fmi.native_fmu import (
+    PLATFORMS,
+    CompilationError,
+    CompilerNotFoundError,
+    UnsupportedPlatformError,
+    check_platforms,
+)
 from cosim.fmi.results import CsvWriter
 from cosim.thesis.experiments import (
     DEFAULT_COMM_STEP,
@@ -157,11 +164,23 @@ def _command_design(arguments):
 
 
 def _command_build(arguments):
-    paths = build_fmus(Path(arguments.out))
-    paths.update(build_closed_loop_exports(Path(arguments.out), paths))
+    platforms = _platforms(arguments.platforms)
+    out = Path(arguments.out)
+    paths = build_fmus(out)
+    paths.update(build_native_fmus(out, platforms=platforms))
+    # the native controller of ClosedLoopC: the default design (theta20 = 0, T = 1 ms)
+    paths["DigitalPolePlacementControllerC"] = export_c_controller(out, (0.0, 0.0), 1e-3, platforms=platforms)
+    paths.update(build_closed_loop_exports(out, paths))
     for name, path in paths.items():
         print(f"{name}: {path}")
     return 0
+
+
+def _platforms(value):
+    try:
+        return check_platforms(value)
+    except UnsupportedPlatformError as error:
+        raise CommandLineError(f"--platforms: {error}") from None
 
 
 def _fmus(directory):
@@ -323,7 +342,8 @@ def _command_export_c(arguments):
     if not arguments.sample_period > 0:
         raise CommandLineError(f"--sample-period must be > 0 s; got {arguments.sample_period}")
     path = export_c_controller(Path(arguments.out), theta_eq, arguments.sample_period, poles=poles,
-                               observer_poles=observer, method=arguments.design_method)
+                               observer_poles=observer, method=arguments.design_method,
+                               platforms=_platforms(arguments.platforms))
     print(f"DigitalPolePlacementControllerC: {path} ({arguments.design_method} design, T = {arguments.sample_period:g} s, "
           f"theta_eq = {arguments.theta1:g}, {arguments.theta2:g} deg)")
     return 0
@@ -411,6 +431,8 @@ def build_parser():
 
     build = commands.add_parser("build", help="build the FMUs (and the closed-loop FMU and SSP) into a directory")
     build.add_argument("--out", required=True, help="output directory")
+    build.add_argument("--platforms", default=",".join(PLATFORMS),
+                       help=f"binaries of the native FMUs, comma-separated from {', '.join(PLATFORMS)} (default all)")
     build.set_defaults(handler=_command_build)
 
     simulate = commands.add_parser("simulate", help="co-simulate the loop for a step or ramp command")
@@ -452,6 +474,8 @@ def build_parser():
     export.add_argument("--design-method", choices=DESIGN_METHODS, default="delta",
                         help="delta (the redesign, default), zoh or tustin (emulations)")
     export.add_argument("--out", required=True, help="output directory")
+    export.add_argument("--platforms", default=",".join(PLATFORMS),
+                        help=f"binaries to build, comma-separated from {', '.join(PLATFORMS)} (default all)")
     export.set_defaults(handler=_command_export_c)
 
     sweep = commands.add_parser(
@@ -506,9 +530,10 @@ def main(argv=None):
         return arguments.handler(arguments)
     except BrokenPipeError:  # output piped into head & co.
         return 0
-    except (ValueError, CoSimulationError, OSError) as error:
+    except (ValueError, CoSimulationError, OSError, CompilerNotFoundError, CompilationError) as error:
         # Bad input is a ValueError subclass with a readable message; a failing FMU call or a
-        # diverging loop a CoSimulationError; a missing file an OSError.
+        # diverging loop a CoSimulationError; a missing file an OSError; no C compiler, or one that
+        # failed, for the native FMUs.
         message = str(error).splitlines()[0] if str(error) else type(error).__name__
         print(f"armcosim {arguments.command}: error: {message}", file=sys.stderr)
         return 2

@@ -27,6 +27,9 @@ Workarounds (fmpy 0.3.32, checked by ``tests/cosim/fmi/test_container.py``)
    ("must be an even multiple of fixedStepSize", fmi2Error): we write the step size as both
    ``fixedInternalStepSize`` and the DefaultExperiment's ``stepSize``, from which fmpy's CLI picks
    a power-of-two multiple as output interval, and the stop time must lie on that grid.
+4. For FMI 2, ``create_container_fmu`` copies its arm64 and then its x86_64 macOS library to the same
+   ``binaries/darwin64/container_fmu.dylib``: the second overwrites the first, and a container would
+   not load on Apple silicon. We put a universal binary of both there.
 """
 import hashlib
 import json
@@ -47,6 +50,7 @@ from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescrip
 from cosim.errors import ExportError, InputError
 
 from .archive import write_zip
+from .native_fmu import thin_mach_o_cpu, universal_mach_o
 from .system import load_models, split_address, start_value_literal, system_problems
 
 __all__ = ["FMPY_VERSION", "exchange_order", "write_container_fmu"]
@@ -384,6 +388,7 @@ def write_container_fmu(
         raw = tmp / "raw.fmu"
         create_container_fmu(configuration, unzip, raw)
         _mend_container_configuration(unzip / "resources" / "container.json")
+        _universal_darwin_library(unzip / "binaries" / "darwin64" / "container_fmu.dylib")
         (unzip / "Container.zip").unlink(missing_ok=True)
         write_zip(unzip, path)
     return path
@@ -395,3 +400,13 @@ def _mend_container_configuration(config_path):
     for connection in data["connections"]:
         connection["variableType"] = _CONTAINER_TYPES.get(connection["variableType"], connection["variableType"])
     Path(config_path).write_text(json.dumps(data, ensure_ascii=False, indent=4), encoding="utf-8")
+
+
+def _universal_darwin_library(target):
+    """Workaround 4: fmpy's arm64 and x86_64 macOS containers as one universal library."""
+    shipped = Path(fmpy.__file__).resolve().parent / "container_fmu" / "binaries"
+    slices = []
+    for folder in ("x86_64-darwin", "aarch64-darwin"):
+        data = (shipped / folder / "container_fmu.dylib").read_bytes()
+        slices.append((*thin_mach_o_cpu(data), data))
+    target.write_bytes(universal_mach_o(slices))

@@ -77,6 +77,8 @@ __all__ = [
     "check_platforms",
     "write_native_fmu",
     "write_discrete_controller_fmu",
+    "universal_mach_o",
+    "thin_mach_o_cpu",
 ]
 
 DEFAULT_MODEL_IDENTIFIER = "DigitalPolePlacementControllerC"
@@ -387,8 +389,12 @@ def _compile_one(command, flags, sources, output, cwd):
     return (cwd / output).read_bytes()
 
 
-def _universal_mach_o(slices):
-    """A fat (universal) Mach-O file of thin slices [(cputype, cpusubtype, bytes)], 2^14-aligned."""
+def universal_mach_o(slices):
+    """A fat (universal) Mach-O file of thin 64-bit slices [(cputype, cpusubtype, bytes)], 2^14-aligned.
+
+    What Apple's ``lipo -create`` writes (big-endian fat header, one fat_arch per slice); macOS loads the
+    slice of its CPU, so one ``darwin64`` library serves Intel and Apple-silicon Macs.
+    """
     align = 14
     offset = 1 << align
     header = struct.pack(">II", 0xCAFEBABE, len(slices))
@@ -400,10 +406,11 @@ def _universal_mach_o(slices):
     return header + b"\0" * (offset - len(header)) + body
 
 
-def _thin_mach_o_cpu(data):
+def thin_mach_o_cpu(data):
+    """(cputype, cpusubtype) of a thin 64-bit little-endian Mach-O file."""
     magic, cputype, subtype = struct.unpack("<Iii", data[:12])
     if magic != 0xFEEDFACF:
-        raise CompilationError(["zig cc"], "the macOS build is not a 64-bit Mach-O file")
+        raise NativeFmuError("not a thin 64-bit little-endian Mach-O file")
     return cputype, subtype
 
 
@@ -434,7 +441,7 @@ def _compile(platform, sources, header, model_identifier, system_compiler):
             built.append(_compile_one(zig, flags, c_files + libraries, name, tmp))
         if len(built) == 1:
             return built[0]
-        return _universal_mach_o([(*_thin_mach_o_cpu(data), data) for data in built])
+        return universal_mach_o([(*thin_mach_o_cpu(data), data) for data in built])
 
 
 def _package_version():

@@ -40,6 +40,7 @@ __all__ = [
     "check_coupling",
     "simulate_closed_loop",
     "build_closed_loop_exports",
+    "build_closed_loop_c",
     "CLOSED_LOOP_OUTPUTS",
     "CLOSED_LOOP_INPUT_START",
     "DESIGN_METHODS",
@@ -420,8 +421,40 @@ CLOSED_LOOP_OUTPUTS = (
 CLOSED_LOOP_INPUT_START = {"controller.y1": "plant.theta1_0", "controller.y2": "plant.theta2_0"}
 
 
+#: The native loop's description (ClosedLoopC.fmu).
+CLOSED_LOOP_C_DESCRIPTION = (
+    "Planar arm (PlanarArmC) under the digital pole-placement controller (DigitalPolePlacementControllerC: "
+    "the delta design at theta_eq = (0, 0) for T = {T:g} s), Doustmohammadi 1991, native C only (no Python "
+    "inside: binaries for linux64, win64, darwin64); commands v1, v2 [rad], every input held over the sample "
+    "period (plain FMI Jacobi), fixed step {T:g} s. Give time-varying commands with fmpy simulate --input-file "
+    "FILE --output-interval {T:g}."
+)
+
+
+def build_closed_loop_c(out_dir, plant_fmu, controller_fmu, stop_time=15.0):
+    """ClosedLoopC.fmu: fmpy's container of PlanarArmC and DigitalPolePlacementControllerC, nothing else.
+
+    The loop of :func:`closed_loop_description` for a controller of kind "fixed" (every input held),
+    stepped at the controller's sample period with the strict Jacobi exchange of our master: ``fmpy
+    simulate ClosedLoopC.fmu --start-values v1 0.1745 v2 0.1745`` runs a 10 deg step as ``Master``
+    does with commands held at v(t).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    system = closed_loop_description(plant_fmu, controller_fmu, (0.0, 0.0))
+    period = sample_period_of(controller_fmu)
+    return write_container_fmu(system, out_dir / "ClosedLoopC.fmu", period, CLOSED_LOOP_OUTPUTS, stop_time=stop_time,
+                               input_start_from=CLOSED_LOOP_INPUT_START, model_name="ClosedLoopC",
+                               description=CLOSED_LOOP_C_DESCRIPTION.format(T=period))
+
+
 def build_closed_loop_exports(out_dir, paths, theta0=(0.0, 0.0), step_size=None, stop_time=15.0):
-    """ClosedLoop.fmu and ClosedLoop.ssp of the arm loop (``armcosim build``), at CLOSED_LOOP_STEP.
+    """ClosedLoop.fmu and ClosedLoop.ssp of the arm loop (``armcosim build``), at CLOSED_LOOP_STEP; and
+    ClosedLoopC.fmu (:func:`build_closed_loop_c`) if ``paths`` has PlanarArmC and DigitalPolePlacementControllerC.
 
     The loop is :func:`closed_loop_description` of ``paths["PlanarArm"]`` and
     ``paths["PolePlacementController"]`` at ``theta0`` [rad] (default coupling), exported with the
@@ -451,4 +484,8 @@ def build_closed_loop_exports(out_dir, paths, theta0=(0.0, 0.0), step_size=None,
                                           "default fmpy sets inputs only every output interval, which it "
                                           "makes coarser for long runs)")
     ssp = write_ssp(system, out_dir / "ClosedLoop.ssp", start_time=0.0, stop_time=stop_time)
-    return {"ClosedLoop": fmu, "ClosedLoop.ssp": ssp}
+    built = {"ClosedLoop": fmu, "ClosedLoop.ssp": ssp}
+    if "PlanarArmC" in paths and "DigitalPolePlacementControllerC" in paths:
+        built["ClosedLoopC"] = build_closed_loop_c(out_dir, paths["PlanarArmC"], paths["DigitalPolePlacementControllerC"],
+                                                   stop_time=stop_time)
+    return built
