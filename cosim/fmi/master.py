@@ -285,32 +285,43 @@ class Master:
         do_step, exchange = calls.do_step, calls.exchange
         external = self._external_groups(table)
         output_times = _output_times(start_time, stop_time, output_interval, breakpoints, fine_output)
-        next_index = 1
-        next_output = output_times[1] if len(output_times) > 1 else math.inf
+        # The steps at which something besides doStep and exchange happens, found before the run: an
+        # external input changes (it keeps its value until set again: set only what changed), or the
+        # step ends at a recording time (the first end >= each output time, and the last step).
+        ends = np.array([end for _, _, end in schedule])
         tolerance = 1e-9 * step_size
-        for k, (time, step, end) in enumerate(schedule):
+        recorded = set(np.searchsorted(ends, np.asarray(output_times[1:]) - tolerance, side="left").tolist())
+        recorded = {k for k in recorded if k < len(schedule)} | {len(schedule) - 1}
+        changed = {}
+        for group in external:
+            for k in np.flatnonzero(group[3]).tolist():
+                changed.setdefault(k, []).append(group)
+        events = sorted(recorded | set(changed))
+        first = 0
+        for event in events:
+            for time, step, _ in schedule[first:event]:  # the hot loop: Jacobi steps, nothing else
+                do_step(time, step)
+                exchange()
+            time, step, end = schedule[event]
             # External inputs for this step: v(t) or, known in advance, v(t + h) (see commands_at).
-            for set_reals, accessor, columns, changes in external:
-                if changes[k]:  # an input keeps its value until set again: set only what changed
-                    values = accessor.values
-                    for j, column in enumerate(columns):
-                        values[j] = column[k]
-                    set_reals(accessor)
+            for set_reals, accessor, columns, _ in changed.get(event, ()):
+                values = accessor.values
+                for j, column in enumerate(columns):
+                    values[j] = column[event]
+                set_reals(accessor)
             do_step(time, step)
             # Record before anything is set: an output read after an input was set would reflect
             # the new input (direct feedthrough), and the controller's K(s)u path uses the u read.
-            if end >= next_output - tolerance or end >= stop_time - tolerance:
+            if event in recorded:
                 row = self._record(end, recorders)
                 rows.append(row)
-                while next_index < len(output_times) and output_times[next_index] <= end + tolerance:
-                    next_index += 1
-                next_output = output_times[next_index] if next_index < len(output_times) else math.inf
                 if writer is not None:
                     writer(row)
                 if progress is not None and len(rows) % 50 == 0:
                     progress(end)
             # Jacobi: every output is read before any input is set (no get after a set).
             exchange()
+            first = event + 1
         self.terminate()
         dtype = [("time", np.float64)] + [(name, np.float64) for name in names]
         return np.array(rows, dtype=dtype)
@@ -373,6 +384,12 @@ def communication_steps(start, stop, step, initial_step=None, growth=2.0, breakp
     [0.0001, 0.0002, 0.0004, 0.0008, 0.0005, 0.001, 0.001]
     """
     total = int(round((stop - start) / step))
+    if initial_step is None:  # fixed steps on the grid (the breakpoints only checked)
+        for point in breakpoints:
+            k = (point - start) / step
+            if abs(k - round(k)) > 1e-6:
+                raise InputError(f"breakpoint {point} s is not on the communication grid of {step} s")
+        return [(time, step, time + step) for time in [start + k * step for k in range(total)]]
     starts = {0}
     for point in breakpoints:
         k = (point - start) / step
