@@ -1,4 +1,4 @@
-"""Build the project's FMI 2.0 co-simulation FMUs with pythonfmu.
+"""Build the project's FMUs: the pythonfmu units, and the native C ones on the C layer.
 
 ``build_fmus(out_dir)`` writes PlanarArm.fmu, PlanarArmLinear.fmu, PolePlacementController.fmu and
 DigitalPolePlacementController.fmu. Each bundles, as pythonfmu project files, the packages
@@ -7,25 +7,52 @@ DigitalPolePlacementController.fmu. Each bundles, as pythonfmu project files, th
 deterministic: the model description carries no date and a GUID derived from its content and the
 bundled sources, and the archive is rewritten with sorted entries, fixed timestamps and no byte code.
 No network access.
+
+:func:`build_native_fmus` writes PlanarArmC.fmu, and :func:`write_discrete_controller_fmu` a sampled-data
+controller in delta form (DigitalPolePlacementControllerC), each from its variable table in ``fmu_src``
+and its model file in ``fmu_src/c`` with :func:`cosim.fmi.native_fmu.write_native_fmu`.
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
+import math
+import numbers
+import re
 import sys
 import tempfile
 import zipfile
+from collections.abc import Mapping
 from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
 
 from pythonfmu import FmuBuilder
 
 from fmu_src import armcosim_arm_variables
+from fmu_src import armcosim_model_description as description_writer
+from fmu_src import discrete_controller_variables as controller_table
+from fmu_src.discrete_controller_variables import ReadOnlyValue
 
 from .archive import write_zip_entries
-from .native_fmu import write_native_fmu
+from .native_fmu import NativeFmuError, write_native_fmu
 
-__all__ = ["FMU_NAMES", "NATIVE_FMU_NAMES", "build_fmus", "build_native_fmus"]
+__all__ = [
+    "FMU_NAMES",
+    "NATIVE_FMU_NAMES",
+    "build_fmus",
+    "build_native_fmus",
+    "DEFAULT_MODEL_IDENTIFIER",
+    "C_SOURCE_NAME",
+    "INPUT_NAMES",
+    "OUTPUT_NAMES",
+    "InvalidControllerDataError",
+    "ReadOnlyValue",
+    "parameter_names",
+    "write_discrete_controller_fmu",
+]
 
 # the installed (or checked-out) top level that holds plant_fmu, controller_fmu and fmu_src
 _REPO = Path(__file__).resolve().parents[2]
@@ -167,3 +194,272 @@ def build_native_fmus(out_dir, platforms=None, compiler=None):
                                        compiler=compiler, **options)
         logger.info("built %s", built[name])
     return built
+
+
+# ---------------------------------------------------------------------------------- the native controller
+
+DEFAULT_MODEL_IDENTIFIER = "DigitalPolePlacementControllerC"
+#: The controller's model file (package data of ``fmu_src``, under ``c/``).
+C_SOURCE_NAME = "discrete_controller.c"
+INPUT_NAMES = controller_table.INPUT_NAMES
+OUTPUT_NAMES = controller_table.OUTPUT_NAMES
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_STRUCTURED_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+(,[0-9]+)*\])?\Z")
+
+
+class InvalidControllerDataError(NativeFmuError):
+    """A matrix, the sample period, theta_eq, the identifier or an information value is not acceptable."""
+
+
+def parameter_names(ns):
+    """The design constants' names in value-reference order (from 6); see
+    :func:`fmu_src.discrete_controller_variables.parameter_names`.
+
+    Examples
+    --------
+    >>> parameter_names(2)[:4]
+    ['theta1_eq', 'theta2_eq', 'sample_period', 'A[1,1]']
+    """
+    return controller_table.parameter_names(ns)
+
+
+class _Design(NamedTuple):
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    S0: np.ndarray
+    T: float
+    theta_eq: tuple
+    information: tuple  # ((name, ReadOnlyValue), ...)
+
+    @property
+    def ns(self):
+        return self.A.shape[0]
+
+    def parameter_values(self):
+        return [self.theta_eq[0], self.theta_eq[1], self.T] + [
+            float(x) for M in (self.A, self.B, self.C, self.S0) for x in M.ravel()
+        ]
+
+
+def _matrix(name, value, problems):
+    try:
+        array = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        problems.append(f"{name} must be a 2-D array of real numbers, got {type(value).__name__} ({error})")
+        return None
+    if array.ndim != 2:
+        problems.append(f"{name} must be a 2-D array, got shape {array.shape}")
+        return None
+    bad = np.argwhere(~np.isfinite(array))
+    if bad.size:
+        i, j = bad[0]
+        problems.append(
+            f"{name} must be finite, got {float(array[i, j])!r} at {name}[{i + 1},{j + 1}] "
+            f"({len(bad)} non-finite entr{'y' if len(bad) == 1 else 'ies'})"
+        )
+        return None
+    return array
+
+
+def _real(name, value, problems):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        problems.append(f"{name} must be a real number, got {value!r}")
+        return None
+    value = float(value)
+    if not math.isfinite(value):
+        problems.append(f"{name} must be finite, got {value!r}")
+        return None
+    return value
+
+
+def _validate(A, B, C, S0, sample_period, theta_eq, model_identifier, information):
+    problems = []
+    A_ = _matrix("A", A, problems)
+    B_ = _matrix("B", B, problems)
+    C_ = _matrix("C", C, problems)
+    S0_ = _matrix("S0", S0, problems)
+    ns = None
+    if A_ is not None:
+        if A_.shape[0] != A_.shape[1] or A_.shape[0] < 1:
+            problems.append(f"A must be square, ns x ns with ns >= 1, got shape {A_.shape}")
+        else:
+            ns = A_.shape[0]
+    if ns is None and C_ is not None and C_.shape[1] >= 1:
+        ns = C_.shape[1]
+    if ns is not None:
+        for name, M, shape in (("B", B_, (ns, 4)), ("C", C_, (2, ns)), ("S0", S0_, (ns, 4))):
+            if M is not None and M.shape != shape:
+                problems.append(f"{name} must have shape {shape} (ns = {ns}), got {M.shape}")
+    T = _real("sample_period", sample_period, problems)
+    if T is not None and not T > 0.0:
+        problems.append(f"sample_period must be > 0 s, got {T!r}")
+    theta = None
+    try:
+        items = list(theta_eq)
+    except TypeError:
+        items = None
+    if items is None or len(items) != 2:
+        problems.append(f"theta_eq must be two angles (theta1_eq, theta2_eq) [rad], got {theta_eq!r}")
+    else:
+        t1 = _real("theta_eq[0]", items[0], problems)
+        t2 = _real("theta_eq[1]", items[1], problems)
+        if t1 is not None and t2 is not None:
+            theta = (t1, t2)
+    if not (isinstance(model_identifier, str) and _IDENTIFIER.match(model_identifier)):
+        problems.append(
+            f"model_identifier must be a C identifier (letters, digits, _; not starting with a digit), "
+            f"got {model_identifier!r}"
+        )
+    info = []
+    taken = set(INPUT_NAMES + OUTPUT_NAMES) | set(parameter_names(ns or 1)) | {"A", "B", "C", "S0"}
+    for name, entry in (information or {}).items():
+        if not (isinstance(name, str) and _STRUCTURED_NAME.match(name)):
+            problems.append(f"information name {name!r} must be an identifier, optionally with [i,j] indices")
+            continue
+        if name in taken or re.match(r"(A|B|C|S0)\[", name):
+            problems.append(f"information name {name!r} is taken by a variable of the controller")
+            continue
+        taken.add(name)
+        if not isinstance(entry, ReadOnlyValue):
+            entry = ReadOnlyValue(entry)
+        value = _real(f"information[{name!r}]", entry.value, problems)
+        if entry.unit is not None and entry.unit not in description_writer.UNITS:
+            problems.append(f"information[{name!r}]: unit {entry.unit!r} is not one of "
+                            f"{sorted(description_writer.UNITS)}")
+            continue
+        if value is not None:
+            info.append((name, ReadOnlyValue(value, entry.unit, str(entry.description))))
+    if problems:
+        raise InvalidControllerDataError(problems)
+    return _Design(A_, B_, C_, S0_, T, theta, tuple(info))
+
+
+def _format_poles(poles):
+    parts = []
+    for p in poles:
+        p = complex(p)
+        parts.append(repr(p.real) if p.imag == 0 else repr(p).strip("()"))
+    return ", ".join(parts)
+
+
+def _default_description(design, poles):
+    text = (
+        f"Sampled-data controller in delta form with {design.ns} states, sample period T = {design.T!r} s: "
+        f"s(k+1) = s(k) + T (A s(k) + B e(k)), u = C s, s(0) = S0 e(0), "
+        f"e = [{', '.join(controller_table.E_LABELS)}]"
+    )
+    if poles is not None:
+        text += f"; design poles: {_format_poles(poles)}"
+    return text
+
+
+def write_discrete_controller_fmu(
+    path,
+    A,
+    B,
+    C,
+    S0,
+    sample_period,
+    theta_eq,
+    model_identifier=DEFAULT_MODEL_IDENTIFIER,
+    description=None,
+    poles=None,
+    information: Mapping[str, object] | None = None,
+    default_stop_time=1.0,
+    compiler=None,
+    platforms=None,
+):
+    """Write a native FMI 2.0 co-simulation FMU of ``s(k+1) = s(k) + T (A s(k) + B e(k))``, ``u = C s``.
+
+    The design (theta_eq, T, A, B, C, S0) is frozen into the FMU as constants: readable, and refused
+    by fmi2SetReal with fmi2Error naming the design's value (fmu_src.discrete_controller_variables).
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.fmu`` to write (its folder must exist; an existing file is replaced).
+    A : array_like, shape (ns, ns)
+        [1/s]; the delta-form state matrix.
+    B : array_like, shape (ns, 4)
+        Columns for ``e = [y1 - theta1_eq, y2 - theta2_eq, v1 - theta1_eq, v2 - theta2_eq]``.
+    C : array_like, shape (2, ns)
+        ``u = C s`` [V].
+    S0 : array_like, shape (ns, 4)
+        Initial state ``s_0 = S0 e_0`` (e_0 from the inputs in initialization mode).
+    sample_period : float
+        T > 0 [s]; also the DefaultExperiment's stepSize.
+    theta_eq : sequence of two floats
+        (theta1_eq, theta2_eq) [rad]; also the inputs' start values (so that e starts at 0).
+    model_identifier : str
+        C identifier: the library's name and the modelName.
+    description : str, optional
+        The model description's ``description`` attribute, verbatim. Default: the difference
+        equation, ns, T and (if given) ``poles``.
+    poles : sequence of complex, optional
+        The design's poles, for the default description.
+    information : mapping of str to float or ReadOnlyValue, optional
+        Extra read-only values (``calculatedParameter``, variability ``fixed``) appended after S0,
+        e.g. ``{"pole1_re": ReadOnlyValue(-3.2, "1/s", "closed-loop pole 1, real part")}``.
+    default_stop_time : float
+        The DefaultExperiment's stopTime [s].
+    compiler : str or sequence of str, optional
+        The system C compiler (default: ``$CC``, ``cc``, ``gcc``, ``clang``).
+    platforms : sequence of str, optional
+        Some of :data:`PLATFORMS` (default all three).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    InvalidControllerDataError
+        Wrong shapes, non-finite entries, ``sample_period <= 0``, bad identifier or information
+        (every problem found, each naming its parameter).
+    CompilerNotFoundError
+        No C compiler.
+    CompilationError
+        The compiler failed (its output included).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, zipfile, numpy as np
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     fmu = write_discrete_controller_fmu(pathlib.Path(folder) / "C.fmu", -10 * np.eye(2), np.ones((2, 4)),
+    ...                                         np.eye(2), np.zeros((2, 4)), 1e-3, (0.5, 0.0), platforms=["linux64"])
+    ...     names = zipfile.ZipFile(fmu).namelist()
+    >>> names  # doctest: +NORMALIZE_WHITESPACE
+    ['binaries/linux64/DigitalPolePlacementControllerC.so', 'modelDescription.xml',
+     'sources/discrete_controller.c', 'sources/fmi2_functions.c', 'sources/model.h', 'sources/model_config.h']
+    """
+    problems = []
+    stop = _real("default_stop_time", default_stop_time, problems)
+    if stop is not None and not stop > 0.0:
+        problems.append(f"default_stop_time must be > 0 s, got {stop!r}")
+    if description is not None and not isinstance(description, str):
+        problems.append(f"description must be a string, got {type(description).__name__}")
+    if poles is not None:
+        try:
+            poles = [complex(p) for p in poles]
+        except (TypeError, ValueError):
+            problems.append(f"poles must be a sequence of complex numbers, got {poles!r}")
+        else:
+            if not all(math.isfinite(p.real) and math.isfinite(p.imag) for p in poles):
+                problems.append(f"poles must be finite, got {_format_poles(poles)}")
+    try:
+        design = _validate(A, B, C, S0, sample_period, theta_eq, model_identifier, information)
+    except InvalidControllerDataError as error:
+        raise InvalidControllerDataError(error.problems + problems) from None
+    if problems:
+        raise InvalidControllerDataError(problems)
+    if description is None:
+        description = _default_description(design, poles)
+    variables = controller_table.discrete_controller_variables(design.ns, design.theta_eq, design.parameter_values(),
+                                                               design.information)
+    return write_native_fmu(
+        path, model_identifier=model_identifier, model_source=C_SOURCE_NAME, variables=variables,
+        description=description, log_categories=controller_table.LOG_CATEGORIES,
+        default_experiment=(0.0, stop, design.T), platforms=platforms, compiler=compiler,
+    )

@@ -1,5 +1,6 @@
 """The arm's digital controller frozen into a native C FMU (``armcosim export-c``).
 
+
 :func:`export_c_controller` designs the controller now, in Python (:func:`controller_fmu.digital_design`
 at the equilibrium and sample period asked for), and writes it with
 :func:`cosim.fmi.native_fmu.write_discrete_controller_fmu` as ``DigitalPolePlacementControllerC.fmu``:
@@ -13,7 +14,7 @@ import numpy as np
 
 from controller_fmu import THESIS_OBSERVER_POLES, THESIS_POLES, digital_design
 from controller_fmu.digital import METHODS
-from cosim.fmi.native_fmu import DEFAULT_MODEL_IDENTIFIER, ReadOnlyValue, write_discrete_controller_fmu
+from cosim.fmi.build import DEFAULT_MODEL_IDENTIFIER, ReadOnlyValue, write_discrete_controller_fmu
 
 __all__ = ["export_c_controller"]
 

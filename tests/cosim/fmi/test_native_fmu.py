@@ -1,4 +1,5 @@
-"""The native C FMU of a sampled-data controller (cosim.fmi.native_fmu), built and run with fmpy."""
+"""The C layer of the native FMUs (fmu_src/c, cosim.fmi.native_fmu) through the sampled-data controller
+(cosim.fmi.build.write_discrete_controller_fmu), built and run with fmpy."""
 import shutil
 import subprocess
 import sys
@@ -20,13 +21,9 @@ from fmpy.fmi2 import (
 )
 from fmpy.validation import validate_fmu
 
-from cosim.fmi import native_fmu
-from cosim.fmi.native_fmu import (
-    CompilerNotFoundError,
-    InvalidControllerDataError,
-    ReadOnlyValue,
-    write_discrete_controller_fmu,
-)
+from cosim.fmi.native_fmu import CompilerNotFoundError, find_c_compiler
+from cosim.fmi import build as native
+from cosim.fmi.build import InvalidControllerDataError, ReadOnlyValue, write_discrete_controller_fmu
 
 NS = 8
 T = 1e-3
@@ -190,7 +187,7 @@ def test_fmpy_validate_and_fmutool_check_find_nothing(fmu):
 
 def test_model_description(md):
     cs = md.coSimulation
-    assert md.fmiVersion == "2.0" and cs.modelIdentifier == native_fmu.DEFAULT_MODEL_IDENTIFIER
+    assert md.fmiVersion == "2.0" and cs.modelIdentifier == native.DEFAULT_MODEL_IDENTIFIER
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate and cs.canHandleVariableCommunicationStepSize
     assert not cs.needsExecutionTool
     assert source_files(md) == ["fmi2_functions.c", "discrete_controller.c"]
@@ -199,14 +196,14 @@ def test_model_description(md):
     units = {u.name: [d.name for d in u.displayUnits] for u in md.unitDefinitions}
     assert units["rad"] == ["deg"] and "V" in units and "s" in units
     variables = {v.name: v for v in md.modelVariables}
-    for name in native_fmu.INPUT_NAMES:
+    for name in native.INPUT_NAMES:
         assert variables[name].causality == "input" and variables[name].unit == "rad"
         assert variables[name].displayUnit == "deg"
-    for name in native_fmu.OUTPUT_NAMES:
+    for name in native.OUTPUT_NAMES:
         assert variables[name].causality == "output" and variables[name].unit == "V"
     assert len(md.modelVariables) == 6 + 3 + NS * NS + 4 * NS + 2 * NS + 4 * NS + len(INFORMATION)
     assert [v.valueReference for v in md.modelVariables] == list(range(len(md.modelVariables)))
-    assert [v.name for v in md.modelVariables[6:-2]] == native_fmu.parameter_names(NS)
+    assert [v.name for v in md.modelVariables[6:-2]] == native.parameter_names(NS)
     assert all(v.description for v in md.modelVariables)
     for v in md.modelVariables[6:-2]:  # the frozen design: constants (issue 14.1), not parameters
         assert (v.causality, v.variability, v.initial) == ("local", "constant", "exact")
@@ -636,7 +633,7 @@ def test_sources_compile_for_another_importer(unzipped, md, tmp_path, new_contro
     """Compile sources/ as an importer would (strict warnings), swap the library in, get the same run."""
     import fmpy
 
-    compiler = native_fmu.find_c_compiler()
+    compiler = find_c_compiler()
     copy = tmp_path / "copy"
     shutil.copytree(unzipped, copy)
     library = copy / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
@@ -693,7 +690,7 @@ def test_ecos_runs_the_fmu(fmu):
     rows = []
     try:
         structure.add_model("controller", str(fmu))
-        structure.add_parameter_set("start", {f"controller::{n}": float(v) for n, v in zip(native_fmu.INPUT_NAMES, x0)})
+        structure.add_parameter_set("start", {f"controller::{n}": float(v) for n, v in zip(native.INPUT_NAMES, x0)})
         simulation = ecospy.EcosSimulation(structure=structure, step_size=T / 4)
         try:
 
