@@ -2,6 +2,7 @@
 import json
 import subprocess
 import sys
+import zipfile
 
 import pytest
 
@@ -54,3 +55,23 @@ def test_bad_input_exits_non_zero_with_one_line(arguments, fragment):
     assert fragment in result.stderr
     assert "Traceback" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_build_writes_the_native_fmus_for_the_platforms_asked(tmp_path):
+    """`armcosim build --platforms linux64`: PlanarArmC, the native controller and ClosedLoopC beside the
+    pythonfmu FMUs, each native FMU with the linux64 binary only (and its sources)."""
+    result = run("build", "--out", str(tmp_path), "--platforms", "linux64")
+    assert result.returncode == 0, result.stderr
+    for name in ("PlanarArm", "PlanarArmC", "DigitalPolePlacementControllerC", "ClosedLoop", "ClosedLoopC"):
+        assert (tmp_path / f"{name}.fmu").is_file(), name
+    for name in ("PlanarArmC", "DigitalPolePlacementControllerC"):
+        with zipfile.ZipFile(tmp_path / f"{name}.fmu") as archive:
+            binaries = [n for n in archive.namelist() if n.startswith("binaries/")]
+        assert binaries == [f"binaries/linux64/{name}.so"], binaries
+
+
+def test_build_refuses_an_unknown_platform(tmp_path):
+    result = run("build", "--out", str(tmp_path), "--platforms", "linux64,win32")
+    assert result.returncode == 2
+    assert "--platforms: platforms must be some of linux64, win64, darwin64; got 'win32'" in result.stderr
+    assert "Traceback" not in result.stderr
