@@ -40,8 +40,9 @@ typedef struct {
     int32_t hist_n;
     int32_t mode[2]; /* Model Exchange: the plateau of each stepper's torque, -1, 0 (linear), +1 */
     int32_t reserved;
-    /* constants of the parameters (plant_fmu.parameters.ArmParameters, make_rk4_stepper) */
-    double k1, k2, k3, k23, k1sq, two_k1;
+    /* constants of the parameters (plant_fmu.parameters.ArmParameters, make_rk4_stepper):
+     * k1, k2, k3, k2 k3 - k3^2, k1^2, 2 k1 */
+    double derived[6];
 } ModelData;
 
 const size_t model_data_size = sizeof(ModelData);
@@ -67,12 +68,12 @@ static void derived(const double *r, double out[6]) {
 
 static Constants constants(const FmuState *s, const ModelData *m) {
     Constants k;
-    k.k1 = m->k1;
-    k.k2 = m->k2;
-    k.k3 = m->k3;
-    k.k23 = m->k23;
-    k.k1sq = m->k1sq;
-    k.two_k1 = m->two_k1;
+    k.k1 = m->derived[0];
+    k.k2 = m->derived[1];
+    k.k3 = m->derived[2];
+    k.k23 = m->derived[3];
+    k.k1sq = m->derived[4];
+    k.two_k1 = m->derived[5];
     k.kf = s->r[R_kf];
     k.kv = s->r[R_kv];
     k.ktau = s->r[R_ktau];
@@ -351,15 +352,8 @@ static void outputs(Instance *c) {
 static void initial_state(Instance *c) {
     FmuState *s = fmu_state(c);
     ModelData *m = (ModelData *)MODEL_DATA(c);
-    double d[6];
     Constants k;
-    derived(s->r, d);
-    m->k1 = d[0];
-    m->k2 = d[1];
-    m->k3 = d[2];
-    m->k23 = d[3];
-    m->k1sq = d[4];
-    m->two_k1 = d[5];
+    derived(s->r, m->derived);
     m->x[0] = s->r[R_theta1_0];
     m->x[1] = s->r[R_theta2_0];
     m->x[2] = 0.0;
@@ -484,7 +478,7 @@ int model_state_is_valid(const FmuState *s) {
     double d[6];
     int j, order = s->i[I_input_extrapolation_order];
     derived(s->r, d);
-    if (memcmp(d, &m->k1, sizeof d) != 0) return 0; /* the constants belong to the state's parameters */
+    if (memcmp(d, m->derived, sizeof d) != 0) return 0; /* the constants belong to the state's parameters */
     if (!fmu_all_finite(m->x, 6) || m->hist_n < 0 || m->hist_n > order + 1 || m->hist_n > 3) return 0;
     for (j = 0; j < m->hist_n; ++j)
         if (!isfinite(m->hist_t[j]) || !isfinite(m->hist_u[j][0]) || !isfinite(m->hist_u[j][1])) return 0;
