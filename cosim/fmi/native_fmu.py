@@ -16,12 +16,13 @@ headers are the importer's). Numbers in the header are ``repr`` s (the shortest 
 to the same double; C compilers round decimal literals correctly) and the code is compiled with
 ``-ffp-contract=off``, so the arithmetic is the same on every platform.
 
-The build is deterministic: the GUID is a hash of the sources, the header and the model description,
-the zip entries are sorted with fixed timestamps and permissions, and each library is compiled in a
-temporary folder under relative names.
+The build is deterministic but for the macOS library: the GUID is a hash of the sources, the header
+and the model description, the zip entries are sorted with fixed timestamps and permissions, and each
+library is compiled in a temporary folder under relative names (Zig's Mach-O linker writes a random
+LC_UUID, so the darwin64 bytes differ between builds).
 
 The models themselves are elsewhere: their C files in ``fmu_src/c``, their tables in ``fmu_src``, their
-builders in ``cosim.fmi.build`` (PlanarArmC) and ``cosim.thesis.native`` (the digital controller).
+builders in ``cosim.fmi.build`` (PlanarArmC, the digital controller).
 """
 from __future__ import annotations
 
