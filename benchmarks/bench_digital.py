@@ -137,9 +137,11 @@ def main():
         native_step = step_cost(native, arguments.steps, arguments.repeat, {})
         print(f"  DigitalPolePlacementController (pythonfmu) {python_step:8.2f} us")
         print(f"  DigitalPolePlacementControllerC (native C) {native_step:8.2f} us   ({python_step / native_step:.0f} x)")
+        # the reference between the loops too: on a shared machine its time moves with the load, and
+        # the ratios are of the best times of one period
         reference = reference_cost(arguments.repeat)
         print(f"15 s nonlinear loop, 10 deg step, wall s per simulated s, best of {arguments.repeat}; ratio to the "
-              f"monolithic reference loop of this run ({reference:.4f} s per simulated s):")
+              f"monolithic reference loop of this run:")
         rows = (
             ("PlanarArm + continuous, default coupling (0.5 ms, quadratic)",
              closed_loop_description(fmus["PlanarArm"], fmus["PolePlacementController"], (0.0, 0.0)), DEFAULT_COMM_STEP,
@@ -152,12 +154,16 @@ def main():
             ("PlanarArmC + digital native C at 1 kHz (goal <= 0.3)",
              closed_loop_description(arm_c, native, (0.0, 0.0)), T, None, arguments.profile),
         )
+        costs = []
         for name, system, comm_step, initial_step, profile in rows:
-            cost = loop_cost(system, comm_step, arguments.repeat, initial_step, profile)
+            costs.append((name, loop_cost(system, comm_step, arguments.repeat, initial_step, profile)))
+            reference = min(reference, reference_cost(1))
+        costs.append(("ClosedLoopC.fmu, fmpy simulate_fmu, 10 ms output (goal <= 0.2)",
+                      container_cost(closed_loop_c, arguments.repeat, arguments.profile)))
+        reference = min(reference, reference_cost(arguments.repeat))
+        print(f"  {'monolithic reference loop (LSODA)':60s} {reference:7.4f}  ({1 / reference:5.0f} x real time)")
+        for name, cost in costs:
             print(f"  {name:60s} {cost:7.4f}  ({1 / cost:5.0f} x real time, {cost / reference:5.2f} x reference)")
-        cost = container_cost(closed_loop_c, arguments.repeat, arguments.profile)
-        print(f"  {'ClosedLoopC.fmu, fmpy simulate_fmu, 10 ms output (goal <= 0.2)':60s} {cost:7.4f}  "
-              f"({1 / cost:5.0f} x real time, {cost / reference:5.2f} x reference)")
 
 
 if __name__ == "__main__":

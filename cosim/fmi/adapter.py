@@ -25,7 +25,8 @@ from fmpy.fmi2 import defaultCallbacks
 
 from cosim.errors import CoSimulationError, InputError, UnknownVariableError
 
-__all__ = ["FMI2_OK", "FMI2_WARNING", "FMI2_ERROR", "FMI2_FATAL", "FmuInstance", "RealAccessor", "JacobiCalls"]
+__all__ = ["FMI2_OK", "FMI2_WARNING", "FMI2_ERROR", "FMI2_FATAL", "FmuInstance", "RealAccessor", "RawReader",
+           "JacobiCalls"]
 
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = 0, 1, 2, 3, 4
 _STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
@@ -243,6 +244,27 @@ class FmuInstance:
         status = self._set_real(self._component, accessor.references, accessor.count, accessor.values)
         if status > FMI2_WARNING:
             self._fail("fmi2SetReal", status, f"({', '.join(accessor.names)})")
+
+
+class RawReader:
+    """A prebuilt ``fmi2GetReal`` of fixed variables (the raw function, no argtypes, arguments built
+    once), status checked; calling it returns the ctypes value array it fills."""
+
+    __slots__ = ("_function", "_arguments", "_unit", "_names", "values")
+
+    def __init__(self, unit, names):
+        accessor = unit.real_accessor(names)
+        self.values = accessor.values
+        self._function = unit._library["fmi2GetReal"]
+        self._arguments = (unit._handle, accessor.references, ctypes.c_size_t(accessor.count), accessor.values)
+        self._unit = unit
+        self._names = accessor.names
+
+    def __call__(self):
+        status = self._function(*self._arguments)
+        if status > FMI2_WARNING:
+            self._unit._fail("fmi2GetReal", status, f"({', '.join(self._names)})")
+        return self.values
 
 
 class JacobiCalls:

@@ -17,7 +17,7 @@ import numpy as np
 
 from cosim.errors import CoSimulationError, InputError, UnknownVariableError
 
-from .adapter import FmuInstance, JacobiCalls
+from .adapter import FmuInstance, JacobiCalls, RawReader
 from .system import Component, Connection, SystemDescription, field_names, split_address
 
 __all__ = [
@@ -354,17 +354,17 @@ class Master:
         recorders = []
         for component, items in by_component.items():
             unit = self.units[component]
-            recorders.append((unit, [i for i, _ in items], unit.real_accessor([v for _, v in items])))
+            recorders.append((RawReader(unit, [v for _, v in items]), list(enumerate(i for i, _ in items))))
         self._record_size = len(record)
         return recorders
 
     def _record(self, time, recorders):
         row = [0.0] * self._record_size
-        for unit, indices, accessor in recorders:
-            values = unit.get_reals(accessor)
-            for k, index in enumerate(indices):
+        for read, pairs in recorders:
+            values = read()
+            for k, index in pairs:
                 row[index] = values[k]
-        if not all(math.isfinite(value) for value in row):
+        if not all(map(math.isfinite, row)):
             raise CoSimulationError(f"a recorded variable is not finite at t = {time:.6g} s: the loop diverged")
         return (time, *row)
 
