@@ -39,6 +39,9 @@ _UNITS = {
 #: inertia about joint 1 is 31 times the bare arm's (57.5 against 1.87 kg.m^2) and the steppers'
 #: 4.3 N.m accelerate it by 0.07 rad/s^2: more is a typing error, not a payload of this arm.
 MAX_PAYLOAD_RATIO = 10.0
+#: The fields that may be zero (the others must be > 0); every field must be finite and not negative.
+#: The FMUs' bounds come from here (:meth:`ArmParameters.validate` applies the same rule).
+ZERO_ALLOWED = tuple(name for name, (_, zero_ok) in _UNITS.items() if zero_ok)
 
 #: Unit (as FMI model descriptions write it) and description of every field, for the FMUs.
 PARAMETER_INFO = {
