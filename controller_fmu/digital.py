@@ -564,6 +564,12 @@ def left_coprime_factors(R, P, nu):
     right prime pair whose eliminant has index nu; its vectors are the coefficients of
     ``[P~, -R~]`` of degree nu (found here by SVD, on columns scaled to unit size).
 
+    The SVD runs in the scaled indeterminate ``sigma = delta / c`` (c: a power of 2 near the size of
+    P's roots, so scaling and unscaling are exact). In delta itself the coefficients of degree k
+    scale like (1/T)^(deg - k), and the null vector's absolute errors of eps times its largest entry
+    would swamp its small high-degree coefficients: through ``M [P~, -R~]`` they moved the arm's
+    loop polynomial a million times more than rounding does.
+
     Parameters
     ----------
     R : array_like, shape (deg+1, p, m)
@@ -588,6 +594,8 @@ def left_coprime_factors(R, P, nu):
     """
     R, P = pm.as_polynomial_matrix(R).real, pm.as_polynomial_matrix(P).real
     p, m = R.shape[1], P.shape[1]
+    c = _root_scale(P)
+    R, P = _scale_indeterminate(R, c), _scale_indeterminate(P, c)
     S, _ = eliminant_block(R, P, nu + 1)
     scale = np.maximum(np.max(np.abs(S), axis=0), np.finfo(float).tiny)
     _, _, vh = np.linalg.svd((S / scale).T)
@@ -597,8 +605,25 @@ def left_coprime_factors(R, P, nu):
     leading = np.linalg.inv(left_P[nu])
     P_left = np.einsum("ij,kjl->kil", leading, left_P)
     R_left = -np.einsum("ij,kjl->kil", leading, left_R)
+    # back to delta: coefficient k divided by c^k, times c^nu so that P~ stays monic
+    P_left, R_left = _scale_indeterminate(P_left, 1.0 / c) * c**nu, _scale_indeterminate(R_left, 1.0 / c) * c**nu
     P_left[nu] = np.eye(p)
     return P_left, R_left
+
+
+def _root_scale(P):
+    """A power of 2 near the largest root size of P: ``max_k (|P_k| / |P_d|)^(1/(d - k))`` (Fujiwara)."""
+    d = P.shape[0] - 1
+    leading = np.max(np.abs(P[d]))
+    if d == 0 or leading == 0.0:
+        return 1.0
+    bound = max((np.max(np.abs(P[k])) / leading) ** (1.0 / (d - k)) for k in range(d))
+    return 2.0 ** round(math.log2(bound)) if bound > 0.0 else 1.0
+
+
+def _scale_indeterminate(matrix, c):
+    """M(c sigma) as a polynomial in sigma: coefficient k times c^k (exact for c a power of 2)."""
+    return matrix * (c ** np.arange(matrix.shape[0]))[:, None, None]
 
 
 def disturbance_response(design, A, B, C, E, omegas):
