@@ -5,6 +5,18 @@ import pytest
 from controller_fmu import InvalidPoleSetError, NotCoprimeError, eliminant_matrix, place, structure_theorem
 from controller_fmu.companion_form import controllable_companion_form
 
+from ..error_bounds import (
+    assert_eigenvalues,
+    backward_errors,
+    balance,
+    balancing_scale,
+    determinant_error_bound,
+    eigensolver_perturbation,
+    gamma,
+    identity_residual_effect,
+    solve_error_bound,
+)
+
 SISO_A = np.array([[2.0, 3.0], [1.0, 0.0]])  # T(s) = (s+2)/(s^2-2s-3), controllable form
 SISO_B = np.array([[1.0], [0.0]])
 SISO_C = np.array([[1.0, 2.0]])
@@ -21,7 +33,7 @@ def test_section_III_5_compensator():
     np.testing.assert_allclose(c.P_F[:, 0, 0], [12, 7, 1], atol=1e-12)  # Eq. III.5.11
     # closed loop poles -3, -4 and the cancelled -5 (text after Eq. III.5.22)
     A, _, _, _ = c.closed_loop_system(SISO_A, SISO_B, SISO_C, SISO_D)
-    np.testing.assert_allclose(np.sort(np.linalg.eigvals(A).real), [-5, -4, -3], atol=1e-9)
+    assert_eigenvalues(A, [-5, -4, -3], 2 * eigensolver_perturbation(A))  # the design exact to rounding
 
 
 def _random_pole_set(rng, count):
@@ -64,7 +76,8 @@ def _random_cases(count=40, seed=2024):
         loop = compensator.closed_loop_system(A, B, C, D)
         if np.linalg.norm(loop[0]) > 1e5:
             continue
-        cases.append((A, B, C, D, poles, observer, compensator, loop))
+        conditioning = np.linalg.cond(form.transformation) * np.linalg.cond(e.reduced)
+        cases.append((A, B, C, D, poles, observer, compensator, loop, conditioning))
     return cases
 
 
@@ -73,22 +86,36 @@ CASES = _random_cases()
 
 @pytest.mark.parametrize("case", CASES, ids=[f"n{c[0].shape[0]}m{c[1].shape[1]}p{c[2].shape[0]}" for c in CASES])
 def test_assembled_loop_has_exactly_the_requested_poles(case):
-    A, B, C, D, poles, observer, compensator, (A_loop, B_loop, C_loop, D_loop) = case
+    A, B, C, D, poles, observer, compensator, (A_loop, B_loop, C_loop, D_loop), conditioning = case
     wanted = np.concatenate([poles, observer])
     size = wanted.size
     assert A_loop.shape == (size, size)
     # Second method: det(sI - A_loop) of the state-space assembly equals prod(s - wanted) on a
-    # circle enclosing the spectrum (size + 1 points fix a monic polynomial of degree size).
+    # circle enclosing the spectrum (size + 1 points fix a monic polynomial of degree size), to the
+    # rounding of det (LU) and of the design's solve of H R + K P = Q F.
     radius = 2 * np.max(np.abs(wanted)) + 1
-    for s in radius * np.exp(2j * np.pi * (np.arange(size + 1) + 0.5) / (size + 1)):
+    points = radius * np.exp(2j * np.pi * (np.arange(size + 1) + 0.5) / (size + 1))
+    _, design_bound = identity_residual_effect(compensator, points)
+    for s, allowed in zip(points, design_bound):
         ratio = np.linalg.det(s * np.eye(size) - A_loop) / np.prod(s - wanted)
-        np.testing.assert_allclose(ratio, 1.0, rtol=1e-8)
-    eigenvalues = np.linalg.eigvals(A_loop)
-    for pole in wanted:  # forward check: eigenvalues of clusters are sensitive, hence 1e-3
-        assert np.min(np.abs(eigenvalues - pole)) < 1e-3 * max(1.0, abs(pole))
+        np.testing.assert_allclose(ratio, 1.0, rtol=determinant_error_bound(s * np.eye(size) - A_loop) + allowed)
+    # Forward check: each eigenvalue within what its conditioning allows (a cluster by its
+    # characteristic polynomial and eps^(1/k)). The design reaches R(s), P(s) through the companion
+    # transformation and [H, K] through the eliminant: each solve magnifies the rounding by its
+    # condition number, so the loop may be off by cond(T) cond(eliminant) times its rounding (that
+    # product is at most 1e7 here: the draws above), which each wanted pole's backward error shows.
+    rounding = eigensolver_perturbation(A_loop)
+    design = conditioning * rounding
+    assert np.max(backward_errors(A_loop, wanted)) <= design
+    assert_eigenvalues(A_loop, wanted, rounding + design)
     if C.shape[0] == B.shape[1]:  # p = m: unit DC gain by default
-        dc_gain = C_loop @ np.linalg.solve(-A_loop, B_loop) + D_loop
-        np.testing.assert_allclose(dc_gain, np.eye(B.shape[1]), atol=1e-6)
+        # -C A^-1 B + D to the rounding of LU and, to first order, ||C A^-1|| ||E|| ||A^-1 B|| for
+        # the design's error E (in the balanced coordinates, where ||E|| is bounded)
+        dc_gain, bound = solve_error_bound(-A_loop, B_loop, C_loop)
+        scale = balancing_scale(A_loop)
+        inverse = np.linalg.inv(-balance(A_loop))
+        bound = bound + np.linalg.norm((C_loop * scale) @ inverse, 2) * design * np.linalg.norm(inverse @ (B_loop / scale[:, None]), 2)
+        assert np.all(np.abs(dc_gain + D_loop - np.eye(B.shape[1])) <= bound), (dc_gain + D_loop, bound)
 
 
 def test_complex_pair_that_cannot_be_split_over_the_columns():
@@ -97,7 +124,7 @@ def test_complex_pair_that_cannot_be_split_over_the_columns():
     B, C, D = np.eye(2), np.array([[1.0, 0.0], [0.0, 1.0]]), np.zeros((2, 2))
     c = place(A, B, C, D, [-1 + 2j, -1 - 2j], [])
     A_loop = c.closed_loop_system(A, B, C, D)[0]
-    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A_loop)), [-1 - 2j, -1 + 2j], atol=1e-10)
+    assert_eigenvalues(A_loop, [-1 - 2j, -1 + 2j], 2 * eigensolver_perturbation(A_loop))
 
 
 def test_arm_complex_pairs_across_triples():
@@ -109,9 +136,16 @@ def test_arm_complex_pairs_across_triples():
     _, P = manipulator_factorisation(-3530.6, 5227.2, -9023.5, 2e-4, 34.2)
     poles = [-1 + 1j, -1 - 1j, -2 + 1j, -2 - 1j, -5, -6]
     P_F = closed_loop_denominator(P, poles)
-    np.testing.assert_allclose(
-        np.sort_complex(np.roots(pm.determinant(P_F)[::-1])), np.sort_complex(poles), atol=1e-8
-    )
+    # |P_F| = det(Gamma_c[P]) prod(s - p): its coefficients (the well-conditioned form of its
+    # roots), to the rounding of the products that form them: P_F's entries (sums of m products of
+    # W's coefficients), the determinant's two products, and prod(s - p) (positive coefficients,
+    # so its rounding is relative), gamma(4 (d + 1) m) of the same products of absolute values
+    determinant = pm.determinant(P_F)
+    leading = np.linalg.det(pm.leading_column_matrix(P))
+    expected = leading * pm.polynomial_from_roots(poles).real
+    magnitude = pm.add(pm.multiply(np.abs(P_F[:, :1, :1]), np.abs(P_F[:, 1:, 1:])), pm.multiply(np.abs(P_F[:, :1, 1:]), np.abs(P_F[:, 1:, :1])))[:, 0, 0]
+    bound = gamma(4 * P_F.shape[0] * 2) * (magnitude + np.abs(expected))
+    assert np.all(np.abs(determinant - expected) <= bound), (determinant - expected, bound)
 
 
 @pytest.mark.parametrize(

@@ -5,9 +5,15 @@ plant) sampled with a zero-order hold straight from scipy.linalg.expm, closed wi
 difference equation ``s_(k+1) = s_k + T (A s_k + B e_k)``, ``u_k = C s_k``. Nothing of the design's
 code path (delta_sampling, structure theorem, eliminant, realisation) enters it.
 
-Run as a script (``python tests/controller_fmu/test_digital.py``) to print the numbers
-behind the assertions: pole errors, the step-response deviations per sample period for every
-method, and their stability.
+Run as a script (``python -m tests.controller_fmu.test_digital``) to print the numbers
+behind the assertions: pole errors against their bounds, the step-response deviations per sample
+period for every method, and their stability.
+
+Tolerances on the loop's poles come from their conditioning (``tests/error_bounds.py``): the
+sampled loop ``L`` has a six-fold defective eigenvalue at z = 0 and slow poles whose condition
+numbers reach 1e8, so its eigenvalues are compared within the error floating point allows each
+(``kappa ||E||``, the eps^(1/k) of the cluster), and the exact result is guarded by the
+well-conditioned forms: the characteristic polynomial, and each wanted pole's backward error.
 """
 import itertools
 import math
@@ -44,6 +50,15 @@ from controller_fmu.digital import (
 from controller_fmu.manipulator import manipulator_factorisation
 from plant_fmu.linearization import linear_coefficients, linearize
 from plant_fmu.parameters import TABLE_II_1
+
+from ..error_bounds import (
+    backward_errors,
+    determinant_error_bound,
+    eigenvalue_check,
+    eigensolver_perturbation,
+    identity_residual_effect,
+    solve_error_bound,
+)
 
 ARM_ANGLES_DEG = (0.0, 30.0, 90.0, 135.0, -45.0)
 ARM_PERIODS = (1e-4, 1e-3, 1e-2)
@@ -98,44 +113,84 @@ def _sampled_loop(design, A, B, C, D):
     return L, L_v, L_y
 
 
-def _delta_pole_errors(design, A, B, C, D):
-    """|delta_eig - delta_wanted| / max(|delta_wanted|, 1) pole by pole, matched one to one.
+def _delta_loop(design, A, B, C, D):
+    """(L - I)/T: eigenvalues (z - 1)/T. The slow poles, a cluster within 4e-4 of z = 1 at
+    T = 1e-4, keep their relative size there."""
+    L, _, _ = _sampled_loop(design, A, B, C, D)
+    return (L - np.eye(L.shape[0])) / design.sample_period
 
-    Eigenvalues of (L - I)/T rather than of L: they are (z - 1)/T, and the slow poles, a cluster
-    within 4e-4 of z = 1 at T = 1e-4, keep their relative accuracy there.
+
+def _pole_check(design, A, B, C, D):
+    """The delta loop's eigenvalues against the wanted (e^(pT) - 1)/T, grouped as
+    :func:`tests.error_bounds.eigenvalue_check` does; and each wanted pole's backward error.
+
+    The perturbation allowed: twice the eigensolver's and the rounding of the loop's entries
+    (:func:`~tests.error_bounds.eigensolver_perturbation`): once for them, once for the design's own
+    error, which each wanted pole's backward error must show to be no larger.
+
+    Returns
+    -------
+    groups : list of dict
+        From eigenvalue_check.
+    backward_ratio : float
+        max_i sigma_min(M_b - w_i I) over the rounding allowance: <= 1 when the loop is, up to the
+        rounding of its entries, one with exactly the wanted poles.
     """
-    L, _, _ = _sampled_loop(design, A, B, C, D)
-    T = design.sample_period
-    eigenvalues = np.linalg.eigvals((L - np.eye(L.shape[0])) / T)
-    wanted = (design.discrete_poles - 1.0) / T
-    assert eigenvalues.size == wanted.size
-    rows, columns = linear_sum_assignment(np.abs(eigenvalues[:, None] - wanted[None, :]))
-    return np.abs(eigenvalues[rows] - wanted[columns]) / np.maximum(np.abs(wanted[columns]), 1.0)
+    M = _delta_loop(design, A, B, C, D)
+    wanted = (design.discrete_poles - 1.0) / design.sample_period
+    rounding = eigensolver_perturbation(M)
+    backward = backward_errors(M, wanted)
+    return eigenvalue_check(M, wanted, 2.0 * rounding), float(np.max(backward) / rounding)
 
 
-def _matched_wanted(design, A, B, C, D):
-    """The wanted delta poles in the order of :func:`_delta_pole_errors`' errors."""
-    L, _, _ = _sampled_loop(design, A, B, C, D)
-    T = design.sample_period
-    eigenvalues = np.linalg.eigvals((L - np.eye(L.shape[0])) / T)
-    wanted = (design.discrete_poles - 1.0) / T
-    rows, columns = linear_sum_assignment(np.abs(eigenvalues[:, None] - wanted[None, :]))
-    return wanted[columns]
+def _worst(groups):
+    """The largest error-over-bound ratio of a pole check (<= 1: within the bounds)."""
+    return max(max(g["coefficient_ratio"], g["radius_ratio"]) for g in groups)
+
+
+def _assert_exact_poles(design, A, B, C, D):
+    groups, backward_ratio = _pole_check(design, A, B, C, D)
+    assert backward_ratio <= 1.0, backward_ratio
+    assert _worst(groups) <= 1.0, [g for g in groups if max(g["coefficient_ratio"], g["radius_ratio"]) > 1.0]
+    return groups
+
+
+def _identity_effect(design, points):
+    """:func:`tests.error_bounds.identity_residual_effect` in the loop's variable sigma = T delta
+    = z - 1 at the points z."""
+    return identity_residual_effect(design.compensator, np.asarray(points) - 1.0, design.sample_period)
+
+
+def _circle(size):
+    """size + 1 points on |z| = 1.5: they fix a monic polynomial of degree size."""
+    return 1.5 * np.exp(2j * np.pi * (np.arange(size + 1) + 0.5) / (size + 1))
 
 
 def _characteristic_ratio(design, A, B, C, D):
-    """max |det(zI - L) / prod(z - wanted) - 1| on the circle |z| = 1.5 (size + 1 points).
+    """max |det(zI - L) / prod(z - wanted) - 1| on the circle |z| = 1.5 (size + 1 points), over
+    its bound there.
 
     The characteristic polynomial, free of the eigenvalues' sensitivity to repeated poles; a
-    z-plane check (it sees a pole's error in z, not relative to its distance from z = 1).
+    z-plane check (it sees a pole's error in z, not relative to its distance from z = 1). The bound
+    at each z: the rounding of det by LU (:func:`tests.error_bounds.determinant_error_bound`), plus
+    the design's (:func:`tests.error_bounds.identity_residual_effect`).
+
+    Returns
+    -------
+    ratio, over_bound : float
+        The largest |ratio - 1|, and the largest |ratio - 1| / bound (<= 1: within the bound).
     """
     L, _, _ = _sampled_loop(design, A, B, C, D)
     wanted = design.discrete_poles
-    size = wanted.size
-    points = 1.5 * np.exp(2j * np.pi * (np.arange(size + 1) + 0.5) / (size + 1))
-    return max(
-        abs(np.linalg.det(z * np.eye(size) - L) / np.prod(z - wanted) - 1.0) for z in points
-    )
+    points = _circle(wanted.size)
+    _, design_bound = _identity_effect(design, points)
+    errors, over = [], []
+    for z, allowed in zip(points, design_bound):
+        shifted = z * np.eye(wanted.size) - L
+        error = abs(np.linalg.det(shifted) / np.prod(z - wanted) - 1.0)
+        errors.append(error)
+        over.append(error / (determinant_error_bound(shifted) + allowed))
+    return max(errors), max(over)
 
 
 def _arm(theta2_deg):
@@ -151,15 +206,17 @@ def test_sampled_arm_loop_has_exactly_the_discrete_poles(theta2_deg, T):
     design = digital_design(math.radians(theta2_deg), T)
     plant = _arm(theta2_deg)
     assert design.discrete_poles.size == 16 and design.state_size == 10
-    # the characteristic polynomial, well-conditioned: measured <= 1.5e-9
-    assert _characteristic_ratio(design, *plant) < 1e-8
-    # the eigenvalues: the slow ones (|delta| < 10 1/s) to 1e-5 1/s (measured <= 8.5e-6 at 0.1 ms),
-    # the rest within 1e-3 relative (measured <= 5.6e-4: six roots at z = 0 and, at T = 10 ms,
-    # e^(-900 T) = 1.2e-4 make a near-defective cluster whose eigenvalues are sensitive)
-    errors = _delta_pole_errors(design, *plant)
-    slow = np.abs(_matched_wanted(design, *plant)) < 10.0
-    assert np.max(errors[slow]) < 1e-5, errors
-    assert np.max(errors) < 1e-3, errors
+    # the characteristic polynomial, well-conditioned: within the rounding of det and of the design
+    assert _characteristic_ratio(design, *plant)[1] <= 1.0
+    # each wanted pole an exact eigenvalue of a loop within the rounding of this one's entries
+    groups, backward_ratio = _pole_check(design, *plant)
+    assert backward_ratio <= 1.0
+    # the eigenvalues, each within what its conditioning allows: the slow ones (|delta| < 10 1/s,
+    # condition numbers up to 1e8) by kappa ||E||, the cluster at z = 0 (six roots; at T = 10 ms
+    # e^(-900 T) = 1.2e-4 and e^(-800 T) join it) by its characteristic polynomial and eps^(1/k)
+    slow = [g for g in groups if np.all(np.abs(g["wanted"]) < 10.0)]
+    assert slow and _worst(slow) <= 1.0, slow
+    assert _worst(groups) <= 1.0, groups
     assert np.max(np.abs(design.discrete_poles)) < 1.0
 
 
@@ -172,8 +229,9 @@ def test_discrete_poles_are_the_documented_set():
     )
     np.testing.assert_allclose(design.discrete_poles, expected, rtol=0, atol=1e-15)
     plant = linearize(0.0, 0.3, TABLE_II_1)
-    assert _characteristic_ratio(design, *plant) < 1e-8
-    assert np.max(_delta_pole_errors(design, *plant)) < 1e-5  # only two roots at z = 0 now
+    assert _characteristic_ratio(design, *plant)[1] <= 1.0
+    groups = _assert_exact_poles(design, *plant)
+    assert max(len(g["members"]) for g in groups) == 2  # only two roots at z = 0 now
 
 
 def test_delta_compensator_is_strictly_proper_with_Q_of_degree_nu_plus_1():
@@ -185,11 +243,10 @@ def test_delta_compensator_is_strictly_proper_with_Q_of_degree_nu_plus_1():
     assert determinant.size == 9 and determinant[-1] == pytest.approx(1.0, rel=1e-12)
     _, _, _, D_w = compensator.state_space()
     assert np.all(D_w == 0.0)
-    # the polynomial identity of Theorem III.2.1, in delta
-    left = pm.add(pm.multiply(compensator.H, compensator.R), pm.multiply(compensator.K, compensator.P))
-    right = pm.multiply(compensator.Q, compensator.F)
-    scale = np.max(np.abs(right))
-    np.testing.assert_allclose(pm.subtract(left, right)[: right.shape[0]], 0.0, atol=1e-12 * scale)
+    # the polynomial identity of Theorem III.2.1, in delta, to the design's rounding where the loop
+    # lives (|z| = 1.5; its terms are 1e3 times larger than Q F, which is why the scale is theirs)
+    effect, bound = _identity_effect(design, _circle(16))
+    assert np.all(effect <= bound), effect / bound
 
 
 def test_sampled_plant_tends_to_the_thesis_factorisation_eq_IV_1_1():
@@ -224,8 +281,10 @@ def test_delta_sampling_has_no_cancellation():
 def test_unit_dc_gain_of_the_sampled_loop():
     design = digital_design(math.radians(90.0), 5e-3)
     L, L_v, L_y = _sampled_loop(design, *_arm(90.0))
-    dc_gain = L_y @ np.linalg.solve(np.eye(L.shape[0]) - L, L_v)
-    np.testing.assert_allclose(dc_gain, np.eye(2), atol=1e-9)
+    # L_y (I - L)^-1 L_v at z = 1, next to the slow poles: to LU's rounding and that of L's entries
+    # (each ~1 on the diagonal: an absolute eps against 1 - L_ii ~ T)
+    dc_gain, bound = solve_error_bound(np.eye(L.shape[0]) - L, L_v, L_y, entries=np.abs(L))
+    assert np.all(np.abs(dc_gain - np.eye(2)) <= bound), (dc_gain, bound)
 
 
 def test_difference_equation_forms_agree():
@@ -260,23 +319,26 @@ def test_Q_is_two_delay_factors_times_the_thesis_observer_Q():
         pm.polynomial_from_roots(np.concatenate([delta_from_s([-0.5, -1.0, -1.1, -1.5], T), delta_from_z(roots, T)])),
         rtol=1e-10,
     )
-    assert _characteristic_ratio(complex_pair, *_arm(0.0)) < 1e-8
+    assert _characteristic_ratio(complex_pair, *_arm(0.0))[1] <= 1.0
 
 
 def test_compensator_with_the_fitted_M_solves_theorem_III_2_1():
     """H R + K P = Q F (Theorem III.2.1, in delta) holds for the fitted M: [M P~, -M R~] adds zero."""
-    compensator = digital_design(0.5, 2e-3).compensator
-    left = pm.add(pm.multiply(compensator.H, compensator.R), pm.multiply(compensator.K, compensator.P))
-    right = pm.multiply(compensator.Q, compensator.F)
-    scale = np.max(np.abs(right))
-    np.testing.assert_allclose(pm.subtract(left, right)[: right.shape[0]], 0.0, atol=1e-11 * scale)
+    design = digital_design(0.5, 2e-3)
+    compensator = design.compensator
+    effect, bound = _identity_effect(design, _circle(16))  # as in the test above
+    assert np.all(effect <= bound), effect / bound
     P_left, R_left = left_coprime_factors(compensator.R, compensator.P, compensator.nu)
     np.testing.assert_array_equal(P_left[-1], np.eye(2))
     for point in (-3.0 + 2.0j, 40.0j, 700.0):  # P~^-1 R~ = R P^-1
         np.testing.assert_allclose(
             np.linalg.solve(pm.evaluate(P_left, point), pm.evaluate(R_left, point)),
             pm.evaluate(compensator.R, point) @ np.linalg.inv(pm.evaluate(compensator.P, point)),
-            rtol=1e-6,  # measured 3.8e-8: the delta-domain coefficients span 1e-3..1e9
+            # a requirement, not a rounding bound: the factors found in delta itself (coefficients
+            # spanning 1e-3..1e9) gave 3.8e-8 here; in the scaled variable of
+            # left_coprime_factors 3e-12. The rounding the identity P~ R = R~ P is owed is checked
+            # through the loop it builds (the identity test above and the loop polynomial).
+            rtol=1e-6,
         )
 
 
@@ -372,14 +434,15 @@ def test_random_plant_loop_has_exactly_the_discrete_poles(case):
     n, m = B.shape
     nu = design.compensator.nu
     assert design.discrete_poles.size == n + m * (nu + 1)
-    # the characteristic polynomial, well-conditioned (measured <= 1e-11) ...
-    assert _characteristic_ratio(design, A, B, C, D) < 1e-9
-    # ... and the eigenvalues, which repeated poles (z = 0 delay and held-u poles) make sensitive
-    assert np.max(_delta_pole_errors(design, A, B, C, D)) < 2e-5  # measured <= 6.9e-6
+    # the characteristic polynomial, well-conditioned, within the rounding of det and the design ...
+    assert _characteristic_ratio(design, A, B, C, D)[1] <= 1.0
+    # ... and the eigenvalues, which repeated poles (z = 0 delay and held-u poles) make sensitive,
+    # each within what its conditioning allows (a cluster by its characteristic polynomial)
+    _assert_exact_poles(design, A, B, C, D)
     if C.shape[0] == m:  # unit DC gain (at z = 1) by default
         L, L_v, L_y = _sampled_loop(design, A, B, C, D)
-        dc_gain = L_y @ np.linalg.solve(np.eye(L.shape[0]) - L, L_v)
-        np.testing.assert_allclose(dc_gain, np.eye(m), atol=1e-6)
+        dc_gain, bound = solve_error_bound(np.eye(L.shape[0]) - L, L_v, L_y, entries=np.abs(L))
+        assert np.all(np.abs(dc_gain - np.eye(m)) <= bound), (dc_gain, bound)
 
 
 def test_digital_place_section_III_5():
@@ -389,7 +452,7 @@ def test_digital_place_section_III_5():
     np.testing.assert_allclose(
         np.sort(design.discrete_poles.real), np.sort([0.0, 0.3, *np.exp(np.array([-3.0, -4.0, -5.0]) * 0.1)]), atol=1e-15
     )
-    assert np.max(_delta_pole_errors(design, A, B, C, D)) < 1e-10
+    _assert_exact_poles(design, A, B, C, D)
 
 
 # --- c. the step response tends to the continuous thesis design -------------------------------
@@ -658,20 +721,22 @@ def test_emulation_discrete_poles_and_type():
 
 
 def report():
-    """Print the pole errors, the deviation table and the stability of every method."""
-    print("a. arm, max delta-relative pole error of the hand-built sampled loop, characteristic polynomial:")
+    """Print the pole errors against their bounds, the deviation table and the stability of every method."""
+    print("a. arm, hand-built sampled loop: poles (worst error/bound; backward error/rounding), characteristic polynomial:")
     for theta2_deg in ARM_ANGLES_DEG:
         for T in ARM_PERIODS:
             plant = _arm(theta2_deg)
             design = digital_design(math.radians(theta2_deg), T)
+            groups, backward_ratio = _pole_check(design, *plant)
+            ratio, over_bound = _characteristic_ratio(design, *plant)
             print(
-                f"   theta20 = {theta2_deg:6.1f} deg  T = {T * 1e3:5.1f} ms:  "
-                f"{np.max(_delta_pole_errors(design, *plant)):.1e}  "
-                f"(char. poly {_characteristic_ratio(design, *plant):.0e})"
+                f"   theta20 = {theta2_deg:6.1f} deg  T = {T * 1e3:5.1f} ms:  poles {_worst(groups):.1e} "
+                f"(backward {backward_ratio:.1e}; clusters {sorted(len(g['members']) for g in groups if len(g['members']) > 1)})  "
+                f"char. poly {ratio:.0e} ({over_bound:.1e} of its bound)"
             )
-    worst_poles = max(np.max(_delta_pole_errors(c[4], *c[:4])) for c in RANDOM_CASES)
-    worst_ratio = max(_characteristic_ratio(c[4], *c[:4]) for c in RANDOM_CASES)
-    print(f"b. {len(RANDOM_CASES)} random plants: max pole error {worst_poles:.1e}, char. poly {worst_ratio:.1e}")
+    worst_poles = max(_worst(_pole_check(c[4], *c[:4])[0]) for c in RANDOM_CASES)
+    worst_ratio = max(_characteristic_ratio(c[4], *c[:4])[1] for c in RANDOM_CASES)
+    print(f"b. {len(RANDOM_CASES)} random plants: poles {worst_poles:.1e} of their bounds, char. poly {worst_ratio:.1e} of its bound")
     print(f"c./f. 10 deg step, theta20 = 0, {STEP_DURATION:g} s: max |theta - theta_continuous| [deg], spectral radius")
     for method in ("delta", "zoh", "tustin"):
         for T in STEP_PERIODS:

@@ -11,6 +11,8 @@ from cosim.thesis.printed import printed_tables, read_table
 from plant_fmu.linearization import linear_coefficients, linearize
 from plant_fmu.parameters import TABLE_II_1
 
+from ..error_bounds import assert_eigenvalues, solve_error_bound
+
 TABLES = printed_tables()
 TABLE_V7_POLES = (-3.2 - 0.2j, -3.2 + 0.2j, -90.0, -3.0 - 1.0j, -3.0 + 1.0j, -80.0)
 G_NAMES = ("g11", "g12", "g21", "g22")
@@ -87,13 +89,13 @@ def test_loop_with_the_linearised_arm_is_decoupled_eq_IV_1_4(theta2_deg, poles):
     w1, w2 = np.poly(poles[:3]).real, np.poly(poles[3:]).real  # highest power first
     c1, c2 = -np.prod(poles[:3]).real, -np.prod(poles[3:]).real  # Eqs. D.2.7-D.2.8
     for s in (0.5j, -1.0 + 2.0j, 10.0):
-        T = C @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B) + D
-        np.testing.assert_allclose(
-            T, np.diag([c1 / np.polyval(w1, s), c2 / np.polyval(w2, s)]), rtol=1e-7, atol=1e-9
-        )
-    eigenvalues = np.linalg.eigvals(A)
-    for pole in list(poles) + list(design.observer_poles):
-        assert np.min(np.abs(eigenvalues - pole)) < 1e-6 * max(1.0, abs(pole))
+        # C (sI - A)^-1 B by LU, to the rounding LU allows: the observer's modes, hidden from
+        # v -> y (they cancel in T), still make sI - A ill-conditioned (cond up to 1e12 at s = 0.5j)
+        T, bound = solve_error_bound(s * np.eye(A.shape[0]) - A, B, C)
+        expected = np.diag([c1 / np.polyval(w1, s), c2 / np.polyval(w2, s)])
+        assert np.all(np.abs(T + D - expected) <= bound), (T + D - expected, bound)
+    # the poles and the roots of |Q(s)|, each within what its condition number allows
+    assert_eigenvalues(A, list(poles) + list(design.observer_poles))
 
 
 def test_sigma_identities_of_eq_IV_2_11():

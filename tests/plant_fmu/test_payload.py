@@ -27,6 +27,7 @@ from plant_fmu.kinematics import forward_kinematics
 from plant_fmu.linearization import linearize
 from plant_fmu.parameters import PARAMETER_INFO, TABLE_II_1, ArmParameters
 
+from ..error_bounds import gamma
 from .test_dynamics import RNG_SEED, _random_states
 from .test_linearization import complex_step_jacobians
 
@@ -67,6 +68,18 @@ def independent_mass_matrix(q, p):
     return M + p.I1 * np.outer(jw[0], jw[0]) + p.I2 * np.outer(jw[1], jw[1])
 
 
+def _mass_matrix_tolerance(q, p):
+    """The rounding both mass matrices may carry, entry by entry: gamma(16) of the magnitude of the
+    terms each entry sums, ``sum_b m_b |J_vb|^T |J_vb| + I_b |J_wb|^T |J_wb|`` (three bodies, two
+    products each, Jacobians of sin/cos within a few ulp; at theta2 = pi the off-diagonal entry
+    k3 + k1 cos(theta2) is 1/14 to 1/30 of its terms, so a bound relative to the entry would not
+    hold)."""
+    jv = np.abs(_complex_step_jacobian(lambda qq: _points(qq, p), q))
+    jw = np.abs(_complex_step_jacobian(_link_angles, q))
+    terms = sum(m * jv[b].T @ jv[b] for b, m in enumerate((p.m1, p.m2, p.payload)))
+    return gamma(16) * (terms + p.I1 * np.outer(jw[0], jw[0]) + p.I2 * np.outer(jw[1], jw[1]))
+
+
 def lagrange_accelerations(x, p, eps=1e-6):
     """theta'' from Lagrange's equations of :func:`independent_mass_matrix` (Eq. A.1.6)."""
     q, qd = np.asarray(x[:2], float), np.asarray(x[2:4], float)
@@ -86,15 +99,16 @@ def lagrange_accelerations(x, p, eps=1e-6):
 def test_mass_matrix_matches_the_independent_derivation(theta2, payload):
     p = TABLE_II_1.replace(payload=payload)
     expected = independent_mass_matrix([0.4, theta2], p)
-    np.testing.assert_allclose(mass_matrix(theta2, p), expected, rtol=1e-14, atol=1e-15)
-    np.testing.assert_allclose(independent_mass_matrix([-2.0, theta2], p), expected, rtol=1e-14, atol=1e-15)
+    tolerance = _mass_matrix_tolerance([0.4, theta2], p)
+    assert np.all(np.abs(mass_matrix(theta2, p) - expected) <= tolerance)
+    assert np.all(np.abs(independent_mass_matrix([-2.0, theta2], p) - expected) <= 2 * tolerance)  # both rounded
 
 
 def test_mass_matrix_of_another_arm_with_payload():
     p = ArmParameters(m1=1.2, m2=0.8, I1=0.01, I2=0.02, lc1=0.2, lc2=0.25, l1=0.35, l2=0.6, payload=0.9)
     for theta2 in THETA2S:
-        np.testing.assert_allclose(mass_matrix(theta2, p), independent_mass_matrix([0.1, theta2], p),
-                                   rtol=1e-14, atol=1e-15)
+        error = np.abs(mass_matrix(theta2, p) - independent_mass_matrix([0.1, theta2], p))
+        assert np.all(error <= _mass_matrix_tolerance([0.1, theta2], p)), error
 
 
 # ---------------------------------------------------------------------- (2) full accelerations
