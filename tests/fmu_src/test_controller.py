@@ -11,17 +11,25 @@ V = (0.2 + math.radians(10.0), 0.5 - math.radians(5.0))
 
 
 class Reference:
-    """The compensator of manipulator_design, stepped with the closed forms
-    Gamma_0 = A^-1 (Phi - I) B and Gamma_1 = A^-2 (Phi - I - A h) B (A is nonsingular here)."""
+    """The compensator of manipulator_design, stepped with Phi = e^(A h) and the series
+    Gamma_0 = sum_k A^k h^(k+1)/(k+1)! B, Gamma_1 = sum_k A^k h^(k+2)/(k+2)! B.
+
+    The series, not the closed forms A^-1 (Phi - I) B and A^-2 (Phi - I - A h) B: with ||A h|| ~ 0.01,
+    Phi - I - A h is 1e-5 of Phi, and the closed form of Gamma_1 kept only 8 digits (7.8e-9 relative
+    at h = 0.5 ms, the size of the 1e-8 the tests allow); the series' terms fall by ||A h|| each and
+    carry no cancellation."""
 
     def __init__(self, theta2_eq, h, **design_kwargs):
         self.design = manipulator_design(theta2_eq, **design_kwargs)
         Ac, Bc, Cc, Dc = (np.asarray(m, dtype=float) for m in self.design.compensator.state_space())
-        Phi = scipy.linalg.expm(Ac * h)
-        Ainv = np.linalg.inv(Ac)
-        self.Phi = Phi
-        self.G0 = Ainv @ (Phi - np.eye(4)) @ Bc
-        self.G1 = Ainv @ Ainv @ (Phi - np.eye(4) - Ac * h) @ Bc
+        assert np.linalg.norm(Ac * h, 2) < 0.1  # the series converges fast and without cancellation
+        self.Phi = scipy.linalg.expm(Ac * h)
+        self.G0, self.G1 = np.zeros_like(Bc), np.zeros_like(Bc)
+        term = Bc * h  # A^k h^(k+1) / (k+1)! B
+        for k in range(1, 30):
+            self.G0 += term
+            self.G1 += term * h / (k + 1)
+            term = Ac @ term * h / (k + 1)
         self.Cc, self.Du, self.Dy = Cc, Dc[:, :2], Dc[:, 2:]
         self.G = self.design.G
         self.h = h

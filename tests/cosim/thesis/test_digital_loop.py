@@ -10,6 +10,7 @@ import pytest
 from fmpy import simulate_fmu
 
 from controller_fmu import digital_design
+from controller_fmu.discretization import polynomial_hold_discretization
 from cosim.analysis.reference import simulate_reference
 from cosim.analysis.sampled_loop import simulate_sampled_loop
 from cosim.fmi.engines import run_ssp
@@ -17,6 +18,10 @@ from cosim.fmi.ssp import write_ssp
 from cosim.thesis.experiments import CouplingError, closed_loop_description, simulate_closed_loop
 from cosim.thesis.signals import RampCommand, StepCommand
 
+from plant_fmu.linearization import linearize
+from plant_fmu.parameters import TABLE_II_1
+
+from ...error_bounds import gamma
 from .test_other_tools import deviation_deg, fmucontainer
 
 T = 1e-3
@@ -39,11 +44,49 @@ def test_with_the_linear_arm_the_loop_is_the_exact_sampled_loop(fmu_paths, comm_
     result = digital_run(fmu_paths, fmu_paths["PlanarArmLinear"], theta0, command, 3.0, comm_step)
     exact = simulate_sampled_loop(digital_design(theta0[1], T), theta0, command, 3.0, lead=comm_step)
     np.testing.assert_allclose(result["time"], exact["time"], atol=1e-12)
-    # rounding only: e^(A T/4) applied four times against e^(A T) once (measured 1.5e-10 rad at T/4)
+    # rounding only (e^(A T/4) applied four times against e^(A T) once, the two controllers' sums in
+    # their own order), carried through the loop: see _rounding_bound (9e-8-4e-7 rad; the runs
+    # differ by 6e-11-3.5e-10 rad, depending on the BLAS kernel)
+    bound = _rounding_bound(theta0, command, 3.0, round(T / comm_step))
     for name in ("theta1", "theta2"):
-        np.testing.assert_allclose(result[name], exact[name], rtol=0, atol=1e-9)  # rad
+        np.testing.assert_allclose(result[name], exact[name], rtol=0, atol=bound)  # rad
     for name in ("u1", "u2"):
         np.testing.assert_allclose(result[name], exact[name], rtol=0, atol=1e-7)  # V
+
+
+def _rounding_bound(theta0, command, stop, substeps):
+    """What rounding alone may put between two runs of the exact sampled loop [rad].
+
+    Each sample rounds the plant's state (the reference's one step and the FMU's ``substeps``, each
+    ``Phi x + Gamma u``: gamma(n + m + 1) of ``|Phi||x| + |Gamma||u|``) and each controller's update
+    (gamma of ``|s| + T (|A||s| + |B||e|)``, twice: the FMU's and the reference's). Such an error
+    reaches theta through the loop's impulse response: the bound is its l1 norm over the run
+    (``sum_j ||C L^j||``, 1e6-4e6 from the plant states: the slow poles crowd near z = 1, condition
+    numbers near 2e7) times the largest rounding of a sample.
+    """
+    theta_eq = np.asarray(theta0)
+    design = digital_design(theta_eq[1], T)
+    A, B, C, _ = linearize(theta_eq[0], theta_eq[1], TABLE_II_1)
+    Phi, (Gamma,) = polynomial_hold_discretization(A, B, T, 0)
+    n, m, size = A.shape[0], B.shape[1], design.state_size
+    loop = np.block([[Phi, Gamma @ design.C], [T * design.B[:, :2] @ C, np.eye(size) + T * design.A]])
+    steps = round(stop / T)
+    sampled = np.asarray(command(T * np.arange(steps) + T), dtype=float) - theta_eq[:, None]
+    x, s = np.zeros(n), design.initial_state(np.concatenate([np.zeros(2), np.asarray(command(0.0)) - theta_eq]))
+    plant_rounding = controller_rounding = 0.0
+    for k in range(steps):
+        u, y = design.output(s), C @ x
+        e = np.concatenate([y, sampled[:, k]])
+        plant_rounding = max(plant_rounding, (1 + substeps) * gamma(n + m + 1) * np.max(np.abs(Phi) @ np.abs(x) + np.abs(Gamma) @ np.abs(u)))
+        terms = np.abs(s) + T * (np.abs(design.A) @ np.abs(s) + np.abs(design.B) @ np.abs(e))
+        controller_rounding = max(controller_rounding, 2 * gamma(size + 5) * np.max(terms))
+        x, s = Phi @ x + Gamma @ u, design.update(s, e)
+    power, from_plant, from_controller = np.eye(n + size), 0.0, 0.0
+    for _ in range(steps):
+        from_plant += np.max(np.abs(power[:2, :n]).sum(axis=1))
+        from_controller += np.max(np.abs(power[:2, n:]).sum(axis=1))
+        power = loop @ power
+    return from_plant * plant_rounding + from_controller * controller_rounding
 
 
 @pytest.mark.parametrize("plant, bound_deg", [("linear", 2e-3), ("nonlinear", 5e-3)])
