@@ -20,8 +20,6 @@ Usage, from the repository root::
 
 Not a test module (pytest collects ``test_*.py`` only); it starts pytest itself.
 """
-import ctypes
-import glob
 import json
 import os
 import re

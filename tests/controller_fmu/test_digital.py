@@ -22,7 +22,6 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg
-from scipy.optimize import linear_sum_assignment
 
 from controller_fmu import (
     THESIS_POLES,
