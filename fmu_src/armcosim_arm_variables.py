@@ -29,7 +29,7 @@ except ImportError:  # imported from the package (cosim.fmi.build)
     from fmu_src import armcosim_model_description as md
 
 from plant_fmu.dynamics import DEFAULT_MAX_SUBSTEP
-from plant_fmu.parameters import PARAMETER_INFO, ZERO_ALLOWED, ArmParameters
+from plant_fmu.parameters import MAX_PAYLOAD_RATIO, PARAMETER_INFO, ZERO_ALLOWED, ArmParameters
 
 __all__ = [
     "ARM_FIELDS",
@@ -42,6 +42,7 @@ __all__ = [
     "ARM_STATES",
     "PLANAR_ARM_C_DESCRIPTION",
     "PLANAR_ARM_C_LOG_CATEGORIES",
+    "PLANAR_ARM_C_CONSTANTS",
     "DEFAULT_EXPERIMENT",
 ]
 
@@ -199,5 +200,8 @@ PLANAR_ARM_C_LOG_CATEGORIES = (
     ("logStatusDiscard", "fmi2Discard: status information that is not available"),
     ("logEvents", "Model Exchange: a stepper leaving or re-entering its linear range (slip)"),
 )
+#: Numbers planar_arm.c shares with plant_fmu (written into its model_config.h as MODEL_<name>): the
+#: largest payload in multiples of m1 + m2 (ArmParameters.validate applies the same bound).
+PLANAR_ARM_C_CONSTANTS = {"MAX_PAYLOAD_RATIO": MAX_PAYLOAD_RATIO}
 #: PlanarArm's DefaultExperiment (start, stop, step).
 DEFAULT_EXPERIMENT = (0.0, 6.0, 2.5e-4)

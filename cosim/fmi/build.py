@@ -157,6 +157,7 @@ _NATIVE_FMUS = {
         model_exchange=True,
         number_of_states=len(armcosim_arm_variables.ARM_STATES),
         number_of_event_indicators=4,
+        model_constants=armcosim_arm_variables.PLANAR_ARM_C_CONSTANTS,
     ),
 }
 NATIVE_FMU_NAMES = tuple(_NATIVE_FMUS)

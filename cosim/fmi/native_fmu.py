@@ -227,8 +227,11 @@ def _c_number(value):
 
 
 def config_header(variables, guid, model_identifier, time_scale, co_simulation=True, model_exchange=False,
-                  number_of_states=0, number_of_event_indicators=0):
+                  number_of_states=0, number_of_event_indicators=0, model_constants=None):
     """``model_config.h`` for a variable table: the model's view and (under ``MODEL_CONFIG_TABLES``) the layer's.
+
+    ``model_constants`` (name -> number) become ``#define MODEL_<name>``: numbers the model's equations
+    share with the Python model (defined once there, written here).
 
     For each variable ``VR_<name>`` (value reference) and ``R_<name>`` / ``I_<name>`` / ``B_<name>``
     (storage slot in the Real, Integer or Boolean values); ``der(x)`` becomes ``der_x``. Entries
@@ -289,6 +292,11 @@ def config_header(variables, guid, model_identifier, time_scale, co_simulation=T
         defines.append(f"#define {items[0][4]}_{name} {slots[0]}")
         defines.append(f"#define {name}_ROWS {rows}")
         defines.append(f"#define {name}_COLS {cols}")
+    for name, value in sorted((model_constants or {}).items()):
+        if not _IDENTIFIER.match(name):
+            problems.append(f"model constant {name!r}: not a C identifier")
+            continue
+        defines.append(f"#define MODEL_{name} {_c_number(value)}")
     if problems:
         raise NativeFmuError(problems)
     lines = [
@@ -438,6 +446,7 @@ def write_native_fmu(
     model_exchange=False,
     number_of_states=0,
     number_of_event_indicators=0,
+    model_constants=None,
     platforms=None,
     compiler=None,
 ):
@@ -462,6 +471,8 @@ def write_native_fmu(
         model.h for ``model_exchange``).
     number_of_states, number_of_event_indicators : int
         Model Exchange.
+    model_constants : mapping of str to float, optional
+        Numbers the model's C file needs from Python, written as ``MODEL_<name>`` into its header.
     platforms : sequence of str or str, optional
         Some of :data:`PLATFORMS` (default all); a comma-separated string is accepted.
     compiler : str or sequence of str, optional
@@ -513,7 +524,8 @@ def write_native_fmu(
 
     def texts(guid):
         header = config_header(variables, guid, model_identifier, default_experiment[2], co_simulation,
-                               model_exchange, number_of_states, number_of_event_indicators).encode("utf-8")
+                               model_exchange, number_of_states, number_of_event_indicators,
+                               model_constants).encode("utf-8")
         root = description_writer.model_description(
             model_name=model_identifier, guid=guid, description=description, variables=variables,
             generation_tool="planar-arm-cosim cosim.fmi.native_fmu (native C, FMI 2.0)",

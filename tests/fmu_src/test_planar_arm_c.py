@@ -8,6 +8,7 @@ differently could move a result, by an ulp per call: over N = 1000 steps of a st
 relative drift of at most ~N * 8 * 2^-53 ~ 1e-12 of the largest value. The bound below, 1e-10
 relative, keeps a factor 100 for the growth of such a perturbation in the loop.
 """
+import contextlib
 import math
 
 import numpy as np
@@ -228,6 +229,33 @@ def test_bad_values_return_fmi2error_naming_the_variable(arm_c, name, value, mes
         assert any(message in text for _, text in instance.messages), instance.messages
     finally:
         instance.free()
+
+
+@pytest.mark.parametrize("values, refused", [
+    ({"payload": 1.001 * ArmParameters().max_payload}, True),
+    ({"payload": 0.999 * ArmParameters().max_payload}, False),
+    ({"m1": 10.0, "payload": 1.001 * ArmParameters().max_payload}, False),  # the bound follows m1 + m2
+    ({"m1": 10.0, "payload": 1.001 * ArmParameters(m1=10.0).max_payload}, True),
+])
+def test_the_payload_is_bounded_as_in_arm_parameters(arm_c, values, refused):
+    """The bound that depends on other parameters (payload <= MAX_PAYLOAD_RATIO (m1 + m2)), which the
+    variable table cannot state: PlanarArmC applies ArmParameters.validate's rule (plant_fmu.parameters)."""
+    instance = Extracted(arm_c).instance()
+    try:
+        instance.fmu.setupExperiment(startTime=0.0)
+        instance.fmu.enterInitializationMode()
+        if refused:
+            with pytest.raises(FMICallException) as caught:
+                instance.set(**values)
+            assert caught.value.status == 3
+            assert any("payload must be at most 10 (m1 + m2)" in text for _, text in instance.messages)
+        else:
+            instance.set(**values)
+            instance.fmu.exitInitializationMode()
+    finally:
+        instance.free()
+    with pytest.raises(ValueError, match="payload must be at most") if refused else contextlib.nullcontext():
+        ArmParameters(**values)
 
 
 @pytest.mark.parametrize("step, message", [
