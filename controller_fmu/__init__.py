@@ -20,7 +20,8 @@ from .design import (
     observer_denominator,
     place,
 )
-from .digital import DigitalDesign, digital_design, digital_place
+from .delta_design import DigitalDesign, digital_place
+from .digital_manipulator import digital_design
 from .eliminant_matrix import eliminant_matrix, is_relatively_right_prime
 from .errors import (
     DesignError,

@@ -146,7 +146,7 @@ class CompanionForm:
 
     __slots__ = ("A", "B", "C", "D", "transformation", "indices", "sigma")
 
-    def __init__(self, A, B, C, D, transformation, indices):
+    def __init__(self, *, A, B, C, D, transformation, indices):
         self.A, self.B, self.C, self.D = A, B, C, D
         self.transformation = transformation
         self.indices = indices
@@ -210,10 +210,10 @@ def controllable_companion_form(A, B, C, D):
     transformation = np.vstack(rows)
     transformation_inverse = np.linalg.inv(transformation)
     return CompanionForm(
-        transformation @ A @ transformation_inverse,  # Eq. C.2.8
-        transformation @ B,
-        C @ transformation_inverse,
-        D.copy(),
-        transformation,
-        indices,
+        A=transformation @ A @ transformation_inverse,  # Eq. C.2.8
+        B=transformation @ B,
+        C=C @ transformation_inverse,
+        D=D.copy(),
+        transformation=transformation,
+        indices=indices,
     )

@@ -11,14 +11,14 @@ H(s), K(s) through the eliminant matrix, and chooses P_F(s) and G for :func:`pla
 in Chapter IV, :func:`decoupled_denominator`).
 
 Nothing here assumes that the indeterminate is the Laplace variable: the same algebra, applied to a
-plant written in the delta operator, gives the digital design of :mod:`controller_fmu.digital`.
+plant written in the delta operator, gives the digital design of :mod:`controller_fmu.delta_design`.
 """
 import numpy as np
 
 from . import polynomial_matrix as pm
 from .eliminant_matrix import require_relatively_right_prime
 from .errors import DesignError
-from .poles import validate_pole_set
+from .poles import exact_conjugates, validate_pole_set
 from .structure_theorem import structure_theorem
 
 __all__ = [
@@ -36,6 +36,9 @@ __all__ = [
 
 class Compensator:
     """The compensator ``u = G v + Q^-1(s)[K(s) u + H(s) y]`` of Figure I.2.
+
+    Built by :func:`compensator_from_denominator` (and :func:`place`); constructed with every
+    attribute below as a keyword.
 
     Attributes
     ----------
@@ -63,7 +66,7 @@ class Compensator:
         The closed-loop poles (roots of |P_F(s)|) and the roots of |Q(s)|.
     """
 
-    def __init__(self, G, H, K, Q, R, P, P_F, nu, HK, beta, poles, observer_poles):
+    def __init__(self, *, G, H, K, Q, R, P, P_F, nu, poles, observer_poles, HK=None, beta=None):
         self.G, self.H, self.K, self.Q = G, H, K, Q
         self.R, self.P, self.P_F, self.nu = R, P, P_F, nu
         self.HK, self.beta = HK, beta
@@ -342,23 +345,6 @@ def _assign_to_columns(poles, degrees):
     return groups
 
 
-def _exact_conjugates(poles):
-    """Make conjugate pairs exact (and real poles real) so the polynomials are real."""
-    poles = list(np.asarray(poles, dtype=complex))
-    result = []
-    while poles:
-        pole = poles.pop(0)
-        tolerance = 1e-9 * max(1.0, abs(pole))
-        if abs(pole.imag) <= tolerance:
-            result.append(complex(pole.real, 0.0))
-            continue
-        j = int(np.argmin([abs(other - np.conj(pole)) for other in poles]))
-        partner = poles.pop(j)
-        mean = 0.5 * (pole + np.conj(partner))
-        result += [mean, np.conj(mean)]
-    return np.array(result)
-
-
 def closed_loop_denominator(P, poles):
     """A choice of ``P_F(s)`` with ``|P_F(s)|`` having the given roots (Section III.4's conditions).
 
@@ -421,7 +407,7 @@ def monic_denominator(roots, degrees, name="poles"):
     """
     degrees = np.asarray(degrees, dtype=int)
     n = int(np.sum(degrees))
-    poles = _exact_conjugates(validate_pole_set(roots, n, name=name))
+    poles = exact_conjugates(validate_pole_set(roots, n, name=name))
     m = degrees.size
     top = int(np.max(degrees))
     W = np.zeros((top + 1, m, m))
@@ -629,7 +615,8 @@ def compensator_from_denominator(R, P, P_F, G, observer_poles, poles=None, q_deg
     if poles is None:
         poles = np.roots(pm.determinant(P_F)[::-1])
     observer = np.asarray(observer_poles, dtype=complex)
-    return Compensator(G, H, K, Q, R, P, P_F, nu, HK, beta, np.asarray(poles, dtype=complex), observer)
+    return Compensator(G=G, H=H, K=K, Q=Q, R=R, P=P, P_F=P_F, nu=nu, HK=HK, beta=beta,
+                       poles=np.asarray(poles, dtype=complex), observer_poles=observer)
 
 
 def place(A, B, C, D, poles, observer_poles, G=None):

@@ -137,7 +137,7 @@ class Eliminant:
 
     __slots__ = ("matrix", "nu", "rows", "defect", "degrees")
 
-    def __init__(self, matrix, nu, rows, defect, degrees):
+    def __init__(self, *, matrix, nu, rows, defect, degrees):
         self.matrix, self.nu, self.rows = matrix, nu, rows
         self.defect, self.degrees = defect, degrees
 
@@ -178,7 +178,7 @@ def eliminant_matrix(R, P, max_k=None):
         rows = independent_rows(M)
         defect = n + m * k - rows.size
         if best is None or defect < best.defect:
-            best = Eliminant(M, k, rows, defect, degrees)
+            best = Eliminant(matrix=M, nu=k, rows=rows, defect=defect, degrees=degrees)
         if defect == 0:
             break
     return best

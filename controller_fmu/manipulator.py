@@ -9,7 +9,7 @@ and the closed-loop denominator of Appendix D, ``G^-1 P_F(s) = -kv diag(w1/c1, w
 (Eq. IV.1.2), gives the decoupled ``T_c(s) = diag(c1/w1(s), c2/w2(s))`` (Eq. IV.1.4). This is
 ``P_F(s) = Gamma_c[P] R(0)^-1 W(s) R(0)``, ``G = Gamma_c[P] R(0)^-1 W(0)`` with ``W = diag(w1, w2)``,
 the general form that :func:`controller_fmu.design.decoupled_denominator` computes for the digital
-design (the two agree to rounding, tests/controller_fmu/test_digital_design.py). Here the thesis'
+design (the two agree to rounding, tests/controller_fmu/test_design.py). Here the thesis'
 closed form (Eqs. E.4, IV.1.10) is kept: the loop's decoupling is at the rounding floor (~1e-9,
 test_manipulator.py) and any other arithmetic, though equal to 1e-15, moves it. H(s), K(s) and
 Q(s) then follow from the general machinery of :mod:`controller_fmu.design`, and the sigma's of Eq.
@@ -78,7 +78,7 @@ class ManipulatorDesign:
         H, K, Q, R, P, P_F and the state-space realisation.
     """
 
-    def __init__(self, theta2_eq, kv, coefficients, compensator, poles):
+    def __init__(self, *, theta2_eq, kv, coefficients, compensator, poles):
         self.theta2_eq = theta2_eq
         self.kv = kv
         self.a, self.b, self.c, self.kd = coefficients
@@ -232,7 +232,8 @@ def manipulator_design(
     c2 = -np.prod(triples[1]).real  # Eq. D.2.8
     G = np.array([[-c * c1, b * c2], [b * c1, -a * c2]]) / (kv * gamma1)  # Eq. IV.1.10
     compensator = compensator_from_denominator(R, P, P_F, G, observer_poles, poles=poles)
-    return ManipulatorDesign(float(theta2_eq), kv, (a, b, c, kd), compensator, poles)
+    return ManipulatorDesign(theta2_eq=float(theta2_eq), kv=kv, coefficients=(a, b, c, kd), compensator=compensator,
+                             poles=poles)
 
 
 def sigma_from_numerators(compensator):

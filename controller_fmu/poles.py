@@ -3,27 +3,75 @@ import numpy as np
 
 from .errors import InvalidPoleSetError
 
-__all__ = ["validate_pole_set", "validate_discrete_pole_set", "CONJUGATE_TOLERANCE"]
+__all__ = ["validate_pole_set", "validate_discrete_pole_set", "exact_conjugates", "CONJUGATE_TOLERANCE"]
 
 #: Two poles are each other's conjugates when they differ by less than this, relative to their size.
 CONJUGATE_TOLERANCE = 1e-9
 
 
-def _unmatched_conjugates(poles):
-    """Poles whose complex conjugate is not in the set (with multiplicity)."""
+def _conjugate_groups(poles):
+    """The poles in order, each real one alone and each complex one with its nearest conjugate partner.
+
+    Returns a list of 1-tuples (a pole real within :data:`CONJUGATE_TOLERANCE`), 2-tuples (a pole and
+    the pole nearest its conjugate) and, for a complex pole with no partner within the tolerance, a
+    1-tuple ``(pole, None)``.
+    """
     remaining = list(poles)
-    unmatched = []
+    groups = []
     while remaining:
         pole = remaining.pop(0)
         tolerance = CONJUGATE_TOLERANCE * max(1.0, abs(pole))
         if abs(pole.imag) <= tolerance:
+            groups.append((pole,))
             continue
         distances = [abs(other - np.conj(pole)) for other in remaining]
         if distances and min(distances) <= tolerance:
-            remaining.pop(int(np.argmin(distances)))
+            groups.append((pole, remaining.pop(int(np.argmin(distances)))))
         else:
-            unmatched.append(pole)
-    return unmatched
+            groups.append((pole, None))
+    return groups
+
+
+def exact_conjugates(poles):
+    """A self-conjugate pole set with its pairs made exact conjugates and its real poles exactly real.
+
+    A wanted pole set comes from a user or from arithmetic (``e^(pT)``, ``(e^(pT) - 1)/T``), so the
+    partners of a pair may differ in their last bits; a polynomial built from them would then have
+    complex coefficients. Each pair ``(p, q)`` becomes ``(c, conj c)``, ``c = (p + conj q)/2``, and
+    each pole real within :data:`CONJUGATE_TOLERANCE` loses its imaginary part; the order is kept.
+
+    Parameters
+    ----------
+    poles : sequence of complex
+        A self-conjugate set (:func:`validate_pole_set` checks that).
+
+    Returns
+    -------
+    numpy.ndarray of complex
+
+    Raises
+    ------
+    InvalidPoleSetError
+        If a complex pole has no conjugate partner within the tolerance.
+
+    Examples
+    --------
+    >>> exact_conjugates([-1 + 1e-13j, -2 + 1j, -2 - 1.000000000001j]).tolist()
+    [(-1+0j), (-2+1.0000000000005j), (-2-1.0000000000005j)]
+    """
+    result = []
+    unmatched = []
+    for group in _conjugate_groups(np.atleast_1d(np.asarray(poles, dtype=complex)).ravel()):
+        if len(group) == 1:
+            result.append(complex(group[0].real, 0.0))
+        elif group[1] is None:
+            unmatched.append(group[0])
+        else:
+            mean = 0.5 * (group[0] + np.conj(group[1]))
+            result += [mean, np.conj(mean)]
+    if unmatched:
+        raise InvalidPoleSetError(f"poles: the set must be self-conjugate; no conjugate for {_format(unmatched)}")
+    return np.array(result, dtype=complex)
 
 
 def validate_pole_set(poles, count, name="poles"):
@@ -118,7 +166,7 @@ def _validate(poles, count, name, is_unstable, stable_region):
     unstable = values_finite[is_unstable(values_finite)]
     if unstable.size:
         problems.append(f"{name}: every pole must {stable_region}; got {_format(unstable)}")
-    unmatched = _unmatched_conjugates(list(values_finite))
+    unmatched = [group[0] for group in _conjugate_groups(values_finite) if group[-1] is None]
     if unmatched:
         problems.append(
             f"{name}: the set must be self-conjugate; no conjugate for {_format(unmatched)}"

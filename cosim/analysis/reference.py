@@ -120,7 +120,7 @@ class ClosedLoop:
         Plant equilibrium ``[theta1, theta2, 0, 0, theta1, theta2]`` (drives aligned: zero torque).
     """
 
-    def __init__(self, theta_eq, design, params, plant, torque_model):
+    def __init__(self, theta_eq, design, *, params, plant, torque_model):
         self.theta_eq = np.asarray(theta_eq, dtype=float)
         self.params = params
         self.plant = plant
@@ -353,7 +353,7 @@ def simulate_reference(
     params = TABLE_II_1 if params is None else params
     if design is None:
         design = manipulator_design(float(theta[1]), params=params)
-    loop = ClosedLoop(theta, design, params, plant, torque_model)
+    loop = ClosedLoop(theta, design, params=params, plant=plant, torque_model=torque_model)
     use_jacobian = plant == "linear" or torque_model == "linear"
 
     times = _output_times(stop_time, output_interval)

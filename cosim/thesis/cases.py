@@ -4,7 +4,7 @@ Every experiment is a :class:`Case`: a command on a plant FMU (PlanarArm or Plan
 to PolePlacementController (or, for the digital study, DigitalPolePlacementController), plus, where a number is compared, the monolithic reference loop.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass
 from typing import Optional, Tuple
 
 from controller_fmu import THESIS_POLES
@@ -41,7 +41,7 @@ STOP_TIME = 15.0
 
 @dataclass(frozen=True)
 class Case:
-    """One co-simulated experiment.
+    """One co-simulated experiment: its name, then every attribute as a keyword.
 
     Attributes
     ----------
@@ -71,6 +71,7 @@ class Case:
     """
 
     name: str
+    _: KW_ONLY
     theta0_deg: Tuple[float, float]
     kind: str
     delta_deg: Tuple[float, float]
@@ -106,24 +107,29 @@ def chapter_v_cases(quick=False):
     rows = TABLE_V8_CASES if not quick else ((0, 0, 10), (0, 0, 30), (0, 135, 30))
     for theta1, theta2, dv in rows:
         for plant in ("linear", "nonlinear"):
-            cases.append(Case(f"V8_{theta1}_{theta2}_{dv}_{plant}", (theta1, theta2), "step", (dv, dv), plant))
+            cases.append(Case(f"V8_{theta1}_{theta2}_{dv}_{plant}", theta0_deg=(theta1, theta2), kind="step",
+                              delta_deg=(dv, dv), plant=plant))
     if quick:
         return cases
     for theta1, theta2, dv in rows:  # Table V.8 once more, the delta redesign at 1 kHz
         for plant in ("linear", "nonlinear"):
-            cases.append(Case(f"D8_{theta1}_{theta2}_{dv}_{plant}", (theta1, theta2), "step", (dv, dv), plant,
-                              reference=False, controller="digital", sample_period=DIGITAL_V8_PERIOD))
+            cases.append(Case(f"D8_{theta1}_{theta2}_{dv}_{plant}", theta0_deg=(theta1, theta2), kind="step",
+                              delta_deg=(dv, dv), plant=plant, reference=False, controller="digital", sample_period=DIGITAL_V8_PERIOD))
     for plant in ("linear", "nonlinear"):
-        cases.append(Case(f"V15_ramp_{plant}", (0, 0), "ramp", (50, 50), plant, duration=0.625))
-        cases.append(Case(f"V18_joint1_{plant}", (0, 0), "step", (50, 0), plant))
-        cases.append(Case(f"V19_joint2_{plant}", (0, 0), "step", (0, 50), plant))
-        cases.append(Case(f"V20_shifted_{plant}", (0, 0), "step", (10, 10), plant, poles=THESIS_V7_POLES))
+        cases.append(Case(f"V15_ramp_{plant}", theta0_deg=(0, 0), kind="ramp", delta_deg=(50, 50), plant=plant,
+                          duration=0.625))
+        cases.append(Case(f"V18_joint1_{plant}", theta0_deg=(0, 0), kind="step", delta_deg=(50, 0), plant=plant))
+        cases.append(Case(f"V19_joint2_{plant}", theta0_deg=(0, 0), kind="step", delta_deg=(0, 50), plant=plant))
+        cases.append(Case(f"V20_shifted_{plant}", theta0_deg=(0, 0), kind="step", delta_deg=(10, 10), plant=plant,
+                          poles=THESIS_V7_POLES))
     for dv in (30, 50):  # what slip does: the saturating torque-angle characteristic (not in the thesis)
-        cases.append(Case(f"slip_{dv}_saturated", (0, 0), "step", (dv, dv), "nonlinear", torque_model=1))
+        cases.append(Case(f"slip_{dv}_saturated", theta0_deg=(0, 0), kind="step", delta_deg=(dv, dv),
+                          plant="nonlinear", torque_model=1))
     for plant in ("linear", "nonlinear"):
         for duration in (20.0, 60.0):
             cases.append(
-                Case(f"V{16 if duration == 20 else 17}_line_{int(duration)}s_{plant}", (133.95, 32.61), "line", (0, 0),
-                     plant, stop_time=duration + 5.0, duration=duration, reference=False)
+                Case(f"V{16 if duration == 20 else 17}_line_{int(duration)}s_{plant}", theta0_deg=(133.95, 32.61),
+                     kind="line", delta_deg=(0, 0), plant=plant, stop_time=duration + 5.0, duration=duration,
+                     reference=False)
             )
     return cases

@@ -1,9 +1,28 @@
-"""place(): Section III.5's numbers and, for random plants, the poles of the assembled loop."""
+"""controller_fmu.design: place() (Section III.5's numbers and, for random plants, the poles of the
+assembled loop), the decoupled denominator of Chapter IV in general, Q of either row degree."""
+import math
+
 import numpy as np
 import pytest
 
-from controller_fmu import InvalidPoleSetError, NotCoprimeError, eliminant_matrix, place, structure_theorem
+from controller_fmu import (
+    THESIS_POLES,
+    DesignError,
+    InvalidPoleSetError,
+    NotCoprimeError,
+    decoupled_denominator,
+    digital_design,
+    eliminant_matrix,
+    manipulator_design,
+    observer_denominator,
+    place,
+    structure_theorem,
+)
+from controller_fmu import polynomial_matrix as pm
 from controller_fmu.companion_form import controllable_companion_form
+from controller_fmu.manipulator import manipulator_factorisation
+from plant_fmu.linearization import linear_coefficients
+from plant_fmu.parameters import TABLE_II_1
 
 from ..error_bounds import (
     assert_eigenvalues,
@@ -16,6 +35,7 @@ from ..error_bounds import (
     identity_residual_effect,
     solve_error_bound,
 )
+from .random_systems import random_pole_set
 
 SISO_A = np.array([[2.0, 3.0], [1.0, 0.0]])  # T(s) = (s+2)/(s^2-2s-3), controllable form
 SISO_B = np.array([[1.0], [0.0]])
@@ -34,17 +54,6 @@ def test_section_III_5_compensator():
     # closed loop poles -3, -4 and the cancelled -5 (text after Eq. III.5.22)
     A, _, _, _ = c.closed_loop_system(SISO_A, SISO_B, SISO_C, SISO_D)
     assert_eigenvalues(A, [-5, -4, -3], 2 * eigensolver_perturbation(A))  # the design exact to rounding
-
-
-def _random_pole_set(rng, count):
-    poles = []
-    while len(poles) < count:
-        if count - len(poles) >= 2 and rng.random() < 0.5:
-            pair = complex(-rng.uniform(0.5, 2.0), rng.uniform(0.3, 1.5))
-            poles += [pair, pair.conjugate()]
-        else:
-            poles.append(-rng.uniform(0.5, 2.0))
-    return poles
 
 
 def _random_cases(count=40, seed=2024):
@@ -71,7 +80,7 @@ def _random_cases(count=40, seed=2024):
             continue
         if n + m * (e.nu - 1) > 16:
             continue
-        poles, observer = _random_pole_set(rng, n), _random_pole_set(rng, m * (e.nu - 1))
+        poles, observer = random_pole_set(rng, n), random_pole_set(rng, m * (e.nu - 1))
         compensator = place(A, B, C, D, poles, observer)
         loop = compensator.closed_loop_system(A, B, C, D)
         if np.linalg.norm(loop[0]) > 1e5:
@@ -176,3 +185,102 @@ def test_unobservable_plant_is_refused():
     A = np.array([[2.0, 3.0], [1.0, 0.0]])
     with pytest.raises(NotCoprimeError, match="not observable"):
         place(A, SISO_B, np.array([[1.0, 1.0]]), SISO_D, [-3, -4], [-5])
+
+
+# --- the decoupled choice of Chapter IV, in general (decoupled_denominator) --------------------
+
+
+TABLE_V7_POLES = (-3.2 - 0.2j, -3.2 + 0.2j, -90.0, -3.0 - 1.0j, -3.0 + 1.0j, -80.0)
+
+
+TABLE_CASES = (
+    ("V.1", 0.0, 34.2, THESIS_POLES),
+    ("V.2", 30.0, 0.684, THESIS_POLES),
+    ("V.3", 90.0, 0.684, THESIS_POLES),
+    ("V.4", 135.0, 0.684, THESIS_POLES),
+    ("V.5", -45.0, 0.684, THESIS_POLES),
+    ("V.6", 32.61, 34.2, THESIS_POLES),
+    ("V.7", 0.0, 34.2, TABLE_V7_POLES),
+)
+
+
+def _closed_form_E4_IV_1_10(a, b, c, kv, poles):
+    """P_F(s) of Eq. E.4 and G of Eq. IV.1.10, written out as the thesis does."""
+    w1, w2 = pm.polynomial_from_roots(poles[:3]), pm.polynomial_from_roots(poles[3:])
+    gamma1 = a * c - b * b
+    P_F = np.zeros((4, 2, 2))
+    P_F[:, 0, 0] = (a * c * w1 - b * b * w2) / gamma1
+    P_F[:, 0, 1] = b * c * (w1 - w2) / gamma1
+    P_F[:, 1, 0] = a * b * (w2 - w1) / gamma1
+    P_F[:, 1, 1] = (a * c * w2 - b * b * w1) / gamma1
+    c1, c2 = -np.prod(poles[:3]).real, -np.prod(poles[3:]).real  # Eqs. D.2.7-D.2.8
+    G = np.array([[-c * c1, b * c2], [b * c1, -a * c2]]) / (kv * gamma1)
+    return P_F, G
+
+
+@pytest.mark.parametrize("name, theta2_deg, kv, poles", TABLE_CASES, ids=[c[0] for c in TABLE_CASES])
+def test_decoupled_denominator_is_the_thesis_choice(name, theta2_deg, kv, poles):
+    a, b, c, kd = linear_coefficients(math.radians(theta2_deg), TABLE_II_1)
+    R, P = manipulator_factorisation(a, b, c, kd, kv)
+    w = [pm.polynomial_from_roots(poles[:3]), pm.polynomial_from_roots(poles[3:])]
+    P_F, G = decoupled_denominator(R, P, w)
+    P_F_thesis, G_thesis = _closed_form_E4_IV_1_10(a, b, c, kv, np.asarray(poles))
+    np.testing.assert_allclose(P_F, P_F_thesis, rtol=1e-12, atol=1e-12 * np.max(np.abs(P_F_thesis)))
+    np.testing.assert_allclose(G, G_thesis, rtol=1e-12)
+    design = manipulator_design(math.radians(theta2_deg), poles=poles, kv=kv)
+    np.testing.assert_allclose(design.compensator.P_F, P_F, rtol=1e-12, atol=1e-12 * np.max(np.abs(P_F)))
+    np.testing.assert_allclose(design.G, G, rtol=1e-12)
+    if name == "V.1":  # printed .5335, .1486, .1718, .0689
+        np.testing.assert_allclose(G.ravel(), [0.5335, 0.1486, 0.1718, 0.0689], rtol=5e-3, atol=5e-4)
+
+
+def test_decoupled_denominator_refuses_what_it_cannot_decouple():
+    R, P = manipulator_factorisation(*linear_coefficients(0.0, TABLE_II_1), 34.2)
+    w = pm.polynomial_from_roots([-1, -2, -3])
+    with pytest.raises(DesignError) as info:
+        decoupled_denominator(np.zeros((1, 2, 2)), P, [w, w[:3], 2 * w])
+    message = str(info.value)
+    assert "R(0) must be nonsingular" in message
+    assert "w_polynomials[1] must be monic of degree 3" in message
+    assert "w_polynomials[2] must be monic of degree 3" in message
+    with pytest.raises(DesignError, match="expected 2 polynomials, got 1"):
+        decoupled_denominator(R, P, [w])
+
+
+# --- Q of any row degree, state_space of Q^-1 [K H] -------------------------------------------
+
+
+def test_observer_denominator_of_degree_nu_has_the_roots():
+    roots = [-0.5, -1.0, -1.1, -1.5, -7.0, -8.0]
+    Q, _ = observer_denominator(roots, 2, 3, q_degree=3)
+    assert Q.shape == (4, 2, 2)
+    np.testing.assert_allclose(pm.determinant(Q), pm.polynomial_from_roots(roots), rtol=1e-13)
+    np.testing.assert_array_equal(pm.leading_row_matrix(Q), np.eye(2))
+
+
+def test_state_space_realises_Q_inverse_K_H():
+    compensator = digital_design(0.4, 5e-3).compensator
+    A_w, B_w, C_w, D_w = compensator.state_space()
+    assert A_w.shape == (8, 8) and np.all(D_w == 0.0)
+    N = np.concatenate([compensator.K, compensator.H], axis=2)
+    for point in (-7.0 + 3.0j, 50.0j, 300.0):
+        realised = C_w @ np.linalg.solve(point * np.eye(8) - A_w, B_w)
+        fraction = np.linalg.solve(pm.evaluate(compensator.Q, point), pm.evaluate(N, point))
+        np.testing.assert_allclose(realised, fraction, rtol=1e-8)
+
+
+def test_continuous_state_space_unchanged_for_the_thesis_degree():
+    compensator = manipulator_design(0.0).compensator
+    assert compensator.q_degree == compensator.nu - 1 == 2
+    A_c, _, _, D_c = compensator.state_space()
+    assert A_c.shape == (4, 4) and np.any(D_c[:, 2:] != 0)
+
+
+def test_q_degree_outside_nu_minus_1_and_nu_is_refused():
+    from controller_fmu import compensator_from_denominator
+
+    compensator = manipulator_design(0.0).compensator
+    with pytest.raises(DesignError, match="q_degree must be nu - 1 = 2 .* or nu = 3"):
+        compensator_from_denominator(
+            compensator.R, compensator.P, compensator.P_F, compensator.G, [-1] * 8, q_degree=4
+        )

@@ -205,7 +205,7 @@ def test_invalid_arguments_are_named():
 def test_jacobian_matches_finite_differences(designs, plant):
     from cosim.analysis.reference import ClosedLoop
 
-    loop = ClosedLoop((0.2, 0.7), designs(40.0), TABLE_II_1, plant, "linear")
+    loop = ClosedLoop((0.2, 0.7), designs(40.0), params=TABLE_II_1, plant=plant, torque_model="linear")
     rng = np.random.default_rng(1)
     z = np.concatenate([loop.x_eq, np.zeros(4)]) + 0.05 * rng.standard_normal(10)
     v = np.array([0.3, 0.9])

@@ -59,8 +59,10 @@ def test_a_second_run_resumes_from_the_saved_runs(reproduced, fmu_paths):
 
 # -- runs/ files: reused only when their record matches the case, its FMUs and its files -----------------
 
-SHORT = Case("V8_short_linear", (0.0, 0.0), "step", (10.0, 10.0), "linear", stop_time=0.5)
-OTHER = Case("V8_other_linear", (0.0, 30.0), "step", (10.0, 10.0), "linear", stop_time=0.5)
+SHORT = Case("V8_short_linear", theta0_deg=(0.0, 0.0), kind="step", delta_deg=(10.0, 10.0), plant="linear",
+             stop_time=0.5)
+OTHER = Case("V8_other_linear", theta0_deg=(0.0, 30.0), kind="step", delta_deg=(10.0, 10.0), plant="linear",
+             stop_time=0.5)
 
 
 @pytest.fixture

@@ -51,8 +51,9 @@ def test_a_row_equals_the_single_case_cosimulation(fmu_paths):
     """The sweep's row for (0, 0, 10), through a Dask worker, against the two co-simulations run here."""
     fmu_dir = fmu_paths["PlanarArm"].parent
     case = SweepCase(0.0, 0.0, 10.0, 10.0)
-    linear = simulate_case(Case("a", (0.0, 0.0), "step", (10.0, 10.0), "linear", stop_time=STOP), fmu_dir)
-    nonlinear = simulate_case(Case("b", (0.0, 0.0), "step", (10.0, 10.0), "nonlinear", stop_time=STOP), fmu_dir)
+    common = dict(theta0_deg=(0.0, 0.0), kind="step", delta_deg=(10.0, 10.0), stop_time=STOP)
+    linear = simulate_case(Case("a", plant="linear", **common), fmu_dir)
+    nonlinear = simulate_case(Case("b", plant="nonlinear", **common), fmu_dir)
     expected = table_v8_record(linear, nonlinear, (0.0, 0.0), (math.radians(10.0),) * 2)
     row = sweep_row(case, fmu_dir, STOP)
     assert {name: row[name] for name in expected} == expected
