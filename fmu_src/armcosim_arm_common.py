@@ -15,6 +15,7 @@ from armcosim_arm_variables import (  # noqa: F401 - the tables, for the slave s
     plant_variables,
     planar_arm_variables,
 )
+from controller_fmu.input_history import InputHistory
 from plant_fmu.dynamics import make_torque_function, slipping, torque_angle
 from plant_fmu.kinematics import forward_kinematics
 from plant_fmu.parameters import ArmParameters
@@ -40,7 +41,7 @@ class ArmSlave(fmi.CosimSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._history = fmi.InputHistory(2, 0)
+        self._history = InputHistory(2, 0)
         self._params = None
 
     def build(self, p):
@@ -57,7 +58,7 @@ class ArmSlave(fmi.CosimSlave):
         if problems:
             raise fmi.FmuError(problems)
         self._params = params
-        self._history = fmi.InputHistory(2, order)
+        self._history = InputHistory(2, order)
         self._torques = make_torque_function(params, "linear")  # a subclass may choose another model
         self.build_model(p, params)
 

@@ -22,6 +22,8 @@ from operator import mul
 
 import armcosim_controller_common as common
 import armcosim_fmi_support as fmi
+import armcosim_fmu_state as fmu_state
+import armcosim_model_description as md
 from controller_fmu.digital import METHODS, digital_design
 
 #: design_method parameter -> digital_design's method.
@@ -40,19 +42,19 @@ def _variables():
         initial_depends_on=common.INPUTS + ("theta1_eq", "sample_period", "design_method", "z_obs5", "z_obs6", "z_obs7", "z_obs8")
         + common.DESIGN_INPUTS)
     variables += common.design_variables()
-    variables.append(fmi.real_parameter(
+    variables.append(md.real_parameter(
         "sample_period", DEFAULT_SAMPLE_PERIOD, "s",
         "T: the controller samples its inputs every T and holds its output in between; the "
         "communication step must be T or T/k", min=0.0))
-    variables.append(fmi.integer_parameter(
+    variables.append(md.integer_parameter(
         "design_method", 0,
         "0 the delta-operator redesign (exact for the sampled loop), 1 ZOH emulation, 2 Tustin emulation "
         "of the continuous compensator", min=0, max=2))
-    variables.append(fmi.real_parameter(
+    variables.append(md.real_parameter(
         "z_obs5", 0.0, None, "delay observer pole 5, z-plane (|z| < 1; 0 deadbeat): one of the four roots "
         "of |Q| the delta redesign adds for the sample of computation delay (z_obs5, z_obs6: first factor)"))
     for index in (6, 7, 8):
-        variables.append(fmi.real_parameter(
+        variables.append(md.real_parameter(
             f"z_obs{index}", 0.0, None, f"delay observer pole {index}, z-plane (|z| < 1; 0 deadbeat)"))
     variables += common.gain_variables()
     return variables
@@ -166,8 +168,8 @@ class DigitalPolePlacementController(fmi.CosimSlave):
         return {"s": list(self._s), "e": None if self._e is None else list(self._e), "period": self._period}
 
     def hidden_state_problems(self, data):
-        problems = fmi.schema_problems(data, {"s": fmi.finite_numbers(len(self._S0)),
-                                              "e": fmi.optional(fmi.finite_numbers(4)), "period": fmi.whole_number(0)})
+        problems = fmu_state.schema_problems(data, {"s": fmu_state.finite_numbers(len(self._S0)),
+                                              "e": fmu_state.optional(fmu_state.finite_numbers(4)), "period": fmu_state.whole_number(0)})
         if problems or self._mode not in ("step", "terminated"):
             return problems
         # the sampling grid: the state's time lies in its period, on the period's start when nothing is sampled

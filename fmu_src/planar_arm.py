@@ -9,7 +9,7 @@ communication step. Built by ``cosim.fmi.build`` with pythonfmu; module name uni
 from math import isfinite
 
 import armcosim_arm_common as arm
-import armcosim_fmi_support as fmi
+import armcosim_fmu_state as fmu_state
 from plant_fmu.dynamics import TORQUE_MODELS, make_rk4_stepper, make_torque_function
 
 
@@ -68,7 +68,7 @@ class PlanarArm(arm.ArmSlave):
         return {"x": list(self._x), "history": self._history.to_json()}
 
     def hidden_state_problems(self, data):
-        return fmi.schema_problems(data, {"x": fmi.finite_numbers(6), "history": self._history.problems})
+        return fmu_state.schema_problems(data, {"x": fmu_state.finite_numbers(6), "history": self._history.problems})
 
     def restore_hidden_state(self, data):
         self._x = tuple(float(v) for v in data["x"])

@@ -3,16 +3,16 @@
 Same interface as PlanarArm. The state deviation from the equilibrium (theta1_0, theta2_0, at rest,
 drives aligned) is advanced exactly over each communication step, x(h) = Phi x + sum_k Gamma_k c_k,
 for the held or extrapolated input polynomial (``controller_fmu.discretization``); the step maps are
-cached per step size (``armcosim_fmi_support.StepMapCache``). Outputs are absolute; the tip position
+cached per step size (``controller_fmu.step_map_cache``). Outputs are absolute; the tip position
 applies the exact kinematics to the linear model's angles.
 """
 from operator import mul
 
 import armcosim_arm_common as arm
-import armcosim_fmi_support as fmi
+import armcosim_fmu_state as fmu_state
 from controller_fmu.discretization import polynomial_hold_discretization
+from controller_fmu.step_map_cache import StepMapCache
 from plant_fmu.linearization import linearize
-
 
 
 class PlanarArmLinear(arm.ArmSlave):
@@ -28,7 +28,7 @@ class PlanarArmLinear(arm.ArmSlave):
         super().__init__(**kwargs)
         self._dx = [0.0] * 6
         self._eq = (0.0,) * 6
-        self._rows = fmi.StepMapCache(self._step_rows)
+        self._rows = StepMapCache(self._step_rows)
 
     def build_model(self, p, params):
         th1, th2 = p["theta1_0"], p["theta2_0"]
@@ -63,7 +63,7 @@ class PlanarArmLinear(arm.ArmSlave):
         return {"dx": list(self._dx), "history": self._history.to_json()}
 
     def hidden_state_problems(self, data):
-        return fmi.schema_problems(data, {"dx": fmi.finite_numbers(6), "history": self._history.problems})
+        return fmu_state.schema_problems(data, {"dx": fmu_state.finite_numbers(6), "history": self._history.problems})
 
     def restore_hidden_state(self, data):
         self._dx = [float(v) for v in data["dx"]]

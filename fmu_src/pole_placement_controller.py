@@ -5,7 +5,7 @@
 designed at initialisation by ``controller_fmu.manipulator_design`` and realised in state space
 (order 4, inputs [u1, u2, y1, y2]). Over a communication step [t, t + h] the state is advanced
 exactly (``controller_fmu.discretization``; step maps cached per h, see
-``armcosim_fmi_support.canonical_step``) with
+``controller_fmu.step_map_cache``) with
 
 * y held at its value at t (``input_extrapolation_order`` = 0) or extrapolated through its values at
   the last 2 or 3 communication points (1, 2);
@@ -27,8 +27,12 @@ import numpy as np
 
 import armcosim_controller_common as common
 import armcosim_fmi_support as fmi
+import armcosim_fmu_state as fmu_state
+import armcosim_model_description as md
 from controller_fmu import manipulator_design
 from controller_fmu.discretization import polynomial_hold_discretization
+from controller_fmu.input_history import InputHistory
+from controller_fmu.step_map_cache import StepMapCache
 
 
 def _sigma_text(k):
@@ -51,22 +55,22 @@ def _variables():
     variables = common.interface_variables(law, depends_on=common.INPUTS,
                                            initial_depends_on=common.INPUTS + ("theta1_eq",) + common.DESIGN_INPUTS)
     variables += common.design_variables()
-    variables.append(fmi.integer_parameter(
+    variables.append(md.integer_parameter(
         "input_extrapolation_order", 0,
         "how y1, y2 are applied over a communication step: 0 held, 1 linear, 2 quadratic extrapolation "
         "through the last 2 or 3 communication points",
         min=0, max=2))
-    variables.append(fmi.integer_parameter(
+    variables.append(md.integer_parameter(
         "u_path_extrapolation_order", 0,
         "what the K(s)u path assumes the plant does with u over a step: 0 held, 1 linear, 2 quadratic "
         "extrapolation of this FMU's own outputs; must equal the plant's input_extrapolation_order",
         min=0, max=2))
     variables += common.gain_variables()
     for k in range(36):
-        variables.append(fmi.calculated_parameter(f"sigma{k}", None, f"sigma{k}: " + _sigma_text(k),
+        variables.append(md.calculated_parameter(f"sigma{k}", None, f"sigma{k}: " + _sigma_text(k),
                                                   initial_depends_on=common.DESIGN_INPUTS))
     for k in range(4):
-        variables.append(fmi.calculated_parameter(
+        variables.append(md.calculated_parameter(
             f"q{k}", None, f"coefficient of s^{k} in |Q(s)| = s^4 + q3 s^3 + q2 s^2 + q1 s + q0 (Eq. IV.1.11)",
             initial_depends_on=common.OBS_NAMES))
     return variables
@@ -98,12 +102,12 @@ class PolePlacementController(fmi.CosimSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._x = [0.0] * 4
-        self._u_hist = fmi.InputHistory(2, 0)
-        self._y_hist = fmi.InputHistory(2, 0)
+        self._u_hist = InputHistory(2, 0)
+        self._y_hist = InputHistory(2, 0)
         self._u_read = [None, None]
         self._stepped = False  # whether a doStep has happened since initialisation (see on_read)
         self._y_ext = None
-        self._rows = fmi.StepMapCache(self._step_rows)
+        self._rows = StepMapCache(self._step_rows)
         self.design = None
 
     # -------------------------------------------------------------- design
@@ -126,8 +130,8 @@ class PolePlacementController(fmi.CosimSlave):
         self._out_rows = tuple(tuple(float(v) for v in row) for row in out)
         self._Ac, self._Bc = Ac, Bc
         self._order = max(p["input_extrapolation_order"], p["u_path_extrapolation_order"])
-        self._u_hist = fmi.InputHistory(2, p["u_path_extrapolation_order"])
-        self._y_hist = fmi.InputHistory(2, p["input_extrapolation_order"])
+        self._u_hist = InputHistory(2, p["u_path_extrapolation_order"])
+        self._y_hist = InputHistory(2, p["input_extrapolation_order"])
         self._eq = (float(p["theta1_eq"]), float(p["theta2_eq"]))
         self._rows.clear()
         self.design = design
@@ -222,14 +226,14 @@ class PolePlacementController(fmi.CosimSlave):
 
     def hidden_state_problems(self, data):
         def u_read(value):
-            if isinstance(value, list) and len(value) == 2 and all(v is None or fmi.finite_numbers(1)([v]) is None
+            if isinstance(value, list) and len(value) == 2 and all(v is None or fmu_state.finite_numbers(1)([v]) is None
                                                                    for v in value):
                 return None
             return f"must be a pair, each a finite number or null; got {value!r}"
 
-        return fmi.schema_problems(data, {
-            "x": fmi.finite_numbers(4), "u_history": self._u_hist.problems, "y_history": self._y_hist.problems,
-            "u_read": u_read, "stepped": fmi.boolean, "y_ext": fmi.optional(fmi.finite_numbers(2))})
+        return fmu_state.schema_problems(data, {
+            "x": fmu_state.finite_numbers(4), "u_history": self._u_hist.problems, "y_history": self._y_hist.problems,
+            "u_read": u_read, "stepped": fmu_state.boolean, "y_ext": fmu_state.optional(fmu_state.finite_numbers(2))})
 
     def restore_hidden_state(self, data):
         self._x = [float(v) for v in data["x"]]

@@ -2,8 +2,8 @@
 
 ``build_fmus(out_dir)`` writes PlanarArm.fmu, PlanarArmLinear.fmu, PolePlacementController.fmu and
 DigitalPolePlacementController.fmu. Each bundles, as pythonfmu project files, the packages
-``plant_fmu`` and ``controller_fmu`` and the shared slave modules of ``fmu_src``
-(``armcosim_fmi_support``, ``armcosim_arm_common``, ``armcosim_controller_common``). The build is
+``plant_fmu`` and ``controller_fmu`` and the shared slave modules of ``fmu_src`` (the slaves' base
+``armcosim_fmi_support`` with the modules it uses, ``armcosim_arm_common``, ``armcosim_controller_common``). The build is
 deterministic: the model description carries no date and a GUID derived from its content and the
 bundled sources, and the archive is rewritten with sorted entries, fixed timestamps and no byte code.
 No network access.
@@ -67,8 +67,10 @@ _FMUS = {
 }
 FMU_NAMES = tuple(_FMUS)
 
-#: Bundled into every FMU: the slaves' lifecycle and the model-description writer.
-_SUPPORT = ("armcosim_fmi_support.py", "armcosim_model_description.py")
+#: Bundled into every FMU: the slaves' lifecycle, the model-description writer, the FMU-state checks,
+#: the pythonfmu 0.7.0 workarounds and the check of the bundled sources.
+_SUPPORT = ("armcosim_fmi_support.py", "armcosim_model_description.py", "armcosim_fmu_state.py",
+            "armcosim_pythonfmu_workarounds.py", "armcosim_bundle.py")
 _PACKAGES = ("plant_fmu", "controller_fmu")
 # Top-level module names the build imports (pythonfmu imports the script to read its interface).
 _OUR_MODULES = tuple(Path(s).stem for s, _ in _FMUS.values()) + tuple(

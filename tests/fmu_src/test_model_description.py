@@ -6,6 +6,8 @@ import sys
 import pytest
 from fmpy.validation import validate_fmu
 
+from fmu_src import armcosim_model_description as description_writer
+
 NAMES = ("PlanarArm", "PlanarArmLinear", "PolePlacementController", "DigitalPolePlacementController")
 
 PLANT_INPUTS = ["u1", "u2"]
@@ -105,3 +107,11 @@ def test_controller_interface_and_feedthrough(extracted):
     assert [float(by_name[n].start) for n in POLES] == thesis
     assert [float(by_name[f"obs{i}"].start) for i in range(1, 5)] == [-0.5, -1.0, -1.1, -1.5]
     assert by_name["u_path_extrapolation_order"].start == "0"
+
+
+def test_var_rejects_incomplete_declarations():
+    with pytest.raises(ValueError, match="start value"):
+        description_writer.Var("u", "Real", "input", "an input")
+    with pytest.raises(ValueError, match="unit"):
+        description_writer.Var("u", "Real", "input", "an input", start=0.0, unit="furlong")
+    assert description_writer.real_input("a", "rad", "an angle").display_unit == "deg"

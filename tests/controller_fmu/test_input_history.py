@@ -1,21 +1,16 @@
-"""Unit tests of fmu_src/armcosim_fmi_support.py's pure helpers (loaded under a private name)."""
-import importlib.util
-from pathlib import Path
-
+"""controller_fmu.input_history: the FMUs' input extrapolation through their last communication points."""
 import numpy as np
 import pytest
 from numpy.polynomial import polynomial as P
 
-_PATH = Path(__file__).resolve().parents[2] / "fmu_src" / "armcosim_fmi_support.py"
-_spec = importlib.util.spec_from_file_location("_armcosim_fmi_support_under_test", _PATH)
-support = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(support)
+from controller_fmu.discretization import InvalidDiscretizationError
+from controller_fmu.input_history import InputHistory
 
 
 @pytest.mark.parametrize("order", [0, 1, 2])
 def test_input_history_is_the_interpolating_polynomial(order, channels=2):
     rng = np.random.default_rng(order * 10 + channels)
-    history = support.InputHistory(channels, order)
+    history = InputHistory(channels, order)
     times = np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 8))
     samples = rng.normal(size=(8, channels))
     for k, t in enumerate(times):
@@ -34,8 +29,8 @@ def test_input_history_is_the_interpolating_polynomial(order, channels=2):
 
 
 def test_input_history_holds_pairs_only():
-    with pytest.raises(support.FmuError, match="pair"):
-        support.InputHistory(3, 1)
+    with pytest.raises(InvalidDiscretizationError, match="pair"):
+        InputHistory(3, 1)
 
 
 def test_the_fmus_history_and_the_coupling_analysis_extrapolate_alike():
@@ -47,7 +42,7 @@ def test_the_fmus_history_and_the_coupling_analysis_extrapolate_alike():
     rng = np.random.default_rng(7)
     samples = rng.normal(size=(3, 2))
     for order in (0, 1, 2):
-        history = support.InputHistory(2, order)
+        history = InputHistory(2, order)
         for k in range(3):
             coefficients = history.push_coefficients(k * h, tuple(samples[k]))
         newest_first = samples[::-1]
@@ -56,40 +51,24 @@ def test_the_fmus_history_and_the_coupling_analysis_extrapolate_alike():
 
 
 def test_input_history_state_round_trip():
-    a = support.InputHistory(2, 2)
+    a = InputHistory(2, 2)
     for t, v in ((0.0, (1.0, 2.0)), (1e-3, (1.5, 2.5)), (2e-3, (1.7, 2.0))):
         a.push(t, v)
-    b = support.InputHistory(2, 2)
+    b = InputHistory(2, 2)
     b.restore(a.to_json())
     assert b.coefficients() == a.coefficients()
 
 
 def test_repeated_time_replaces_the_newest_point():
-    history = support.InputHistory(2, 1)
+    history = InputHistory(2, 1)
     history.push(0.0, (1.0, 1.0))
     history.push(1e-3, (2.0, 2.0))
     history.push(1e-3, (3.0, 3.0))
     assert history.times == [1e-3, 0.0] and history.values[0] == (3.0, 3.0)
 
 
-def test_canonical_step_and_cache_aliasing():
-    assert support.canonical_step(2.5e-4) == 2.5e-4
-    jittered = (0.1 + 2.5e-4) - 0.1
-    assert jittered != 2.5e-4 and support.canonical_step(jittered) == 2.5e-4
-    built = []
-    cache = support.StepMapCache(lambda h, n: built.append((h, n)) or (h, n), size=8)
-    assert cache.get((jittered, 2)) == (2.5e-4, 2)
-    assert cache.get((2.5e-4, 2)) == (2.5e-4, 2)
-    assert cache.maps.get((jittered, 2)) == (2.5e-4, 2)
-    assert built == [(2.5e-4, 2)]
-    for k in range(20):
-        cache.get((1e-3 * (k + 1), 0))
-    assert len(cache.maps) <= 8
-
-
-def test_var_rejects_incomplete_declarations():
-    with pytest.raises(ValueError, match="start value"):
-        support.Var("u", "Real", "input", "an input")
-    with pytest.raises(ValueError, match="unit"):
-        support.Var("u", "Real", "input", "an input", start=0.0, unit="furlong")
-    assert support.real_input("a", "rad", "an angle").display_unit == "deg"
+def test_an_order_other_than_hold_linear_quadratic_is_refused_by_name():
+    with pytest.raises(InvalidDiscretizationError, match=r"order must be 0 \(hold\), 1 \(linear\) or 2 \(quadratic\); got 3"):
+        InputHistory(2, 3)
+    with pytest.raises(InvalidDiscretizationError, match="push a point first"):
+        InputHistory(2, 1).coefficients()
