@@ -30,7 +30,7 @@ class ArmSlave(fmi.CosimSlave):
     ``self._torques`` to another torque model (plant_fmu.dynamics.make_torque_function)."""
 
     DEFAULT_EXPERIMENT = (0.0, 6.0, 2.5e-4)
-    LAZY_OUTPUTS = ("x_tip", "y_tip")  # forward_kinematics costs ~2 us; computed only when read
+    LAZY_OUTPUTS = ("x_tip", "y_tip")  # forward_kinematics costs more than the rest; computed only when read
 
     @classmethod
     def prepare_class(cls):

@@ -71,7 +71,8 @@ class DigitalPolePlacementController(fmi.CosimSlave):
         "delay): samples v and y every sample_period, holds u in between, extrapolates nothing. "
         "Couple it with any plant FMU that holds its inputs (PlanarArm's default) at a communication "
         "step of sample_period (or sample_period/k): the loop is then exactly the sampled-data loop "
-        "of the design (10 deg step, T = 1 ms: within 1e-3 deg of the continuous thesis design on the linear arm, 2e-3 deg on the nonlinear arm)."
+        "the design was made for, whose poles are e^(pT) of the continuous design's and which tends "
+        "to the continuous thesis loop as T -> 0. Other communication steps are refused."
     )
     VARIABLES = _variables()
     DEFAULT_EXPERIMENT = (0.0, 6.0, DEFAULT_SAMPLE_PERIOD)

@@ -2,7 +2,7 @@
 
 Eqs. II.2.1-II.2.5 and II.3.3, integrated by classical RK4 (``plant_fmu.dynamics.make_rk4_stepper``)
 in ``ceil(h / max_substep)`` equal substeps per communication step, with the drive angles integrated
-exactly for the held or extrapolated input polynomial. With the default ``max_substep`` (measured by
+exactly for the held or extrapolated input polynomial. With the default ``max_substep`` (chosen with
 ``plant_fmu.accuracy``) the angle error stays below 1e-6 rad per simulated second whatever the
 communication step. Built by ``cosim.fmi.build`` with pythonfmu; module name unique across our FMUs.
 """

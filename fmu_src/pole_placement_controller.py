@@ -12,10 +12,9 @@ exactly (``controller_fmu.discretization``; step maps cached per h, see
 * the K(s)u path fed by the u this FMU output at t -- the value a master read at t, else the value
   for the current inputs -- held (``u_path_extrapolation_order`` = 0) or extrapolated from its own
   past outputs exactly as a plant with that ``input_extrapolation_order`` extrapolates its u. The
-  two must match: the compensator is unstable on its own (+9.26 1/s at theta2_eq = 0), so the loop
-  is stable only because the K(s)u path sees the u that drives the plant (held inputs on both
-  sides: 2.7 deg off at h = 0.25 ms; both quadratic: 3.2e-4 deg; ``armcosim reproduce``'s
-  coupling-error table).
+  two must match: the compensator is unstable on its own (a pole in Re(s) > 0 at theta2_eq = 0), so
+  the loop is stable only because the K(s)u path sees the u that drives the plant
+  (``armcosim reproduce``'s coupling-error table gives the deviation of each scheme).
 
 The output reacts at once to inputs set at the current communication point (direct feedthrough
 from v and y); right after a doStep, before any input is set, it is computed with y extrapolated to
@@ -81,12 +80,12 @@ class PolePlacementController(fmi.CosimSlave):
         "Wolovich pole-placement compensator with state estimation for the planar arm "
         "(Doustmohammadi 1991, Ch. III-IV), integrated exactly per communication step. "
         "COUPLING: the compensator is unstable on its own, so its K(s)u path must see the u that "
-        "drives the plant. With PlanarArm or PlanarArmLinear set input_extrapolation_order = 2 in "
-        "both FMUs and u_path_extrapolation_order = 2 here (10 deg step, Jacobi at 0.25 ms: 3.2e-4 deg "
-        "from the continuous loop; with the defaults, every input held, 2.7 deg). With a plant that "
-        "holds its inputs set input_extrapolation_order = 1 and u_path_extrapolation_order = 0 and "
-        "use steps of 0.1 ms or less. For plain held-input coupling at ordinary rates use "
-        "DigitalPolePlacementController."
+        "drives the plant, or the co-simulated loop leaves the continuous one by degrees at ordinary "
+        "steps. With PlanarArm or PlanarArmLinear set input_extrapolation_order = 2 in both FMUs and "
+        "u_path_extrapolation_order = 2 here (the defaults, every input held, are the plain FMI "
+        "coupling, not the thesis' loop). With a plant that holds its inputs set "
+        "input_extrapolation_order = 1 and u_path_extrapolation_order = 0 and use steps of 0.1 ms or "
+        "less. For plain held-input coupling at ordinary rates use DigitalPolePlacementController."
     )
     VARIABLES = _variables()
     WATCHED_READS = ("u1", "u2")

@@ -15,7 +15,7 @@ Two implementations of the same equations live here:
 
 * :func:`state_derivative` (numpy; validated; for scipy integrators, Jacobians, tests);
 * :func:`make_rk4_stepper` (plain Python floats and :mod:`math`; for the FMU's inner loop, where numpy's
-  ~1 us per call on tiny arrays would cost more than the arithmetic).
+  per-call overhead on tiny arrays would cost more than the arithmetic).
 """
 
 from __future__ import annotations
@@ -32,18 +32,12 @@ STATE_NAMES = ("theta1", "theta2", "omega1", "omega2", "x5", "x6")
 STATE_UNITS = ("rad", "rad", "rad/s", "rad/s", "rad", "rad")
 TORQUE_MODELS = ("linear", "saturated")
 
-#: Default largest RK4 substep [s] of :func:`make_rk4_stepper`'s ``advance``. Measured with
-#: ``python -m plant_fmu.accuracy`` (checked in tests/plant_fmu/test_dynamics.py) against DOP853 at
-#: rtol 1e-12, atol 1e-14, open loop over 1 s, u = 0.05 sin(3t) V or a 0.1 V step on both joints, from
-#: theta = (0, 0) and (0, 90 deg), the reference fed the same piecewise-quadratic input: the largest
-#: joint-angle error at 5e-4 s is 2.0e-8 rad per simulated second, 50 times inside the 1e-6 target
-#: (linear torque; 1.3e-9 at 2.5e-4 s, 3.2e-7 at 1e-3 s, 5.1e-6 at 2e-3 s: fourth order); 5e-4 s is
-#: one substep per step of the default co-simulation (0.5 ms). At 2.5e-4 s, with the saturated
-#: torque, 2.4e-8 rad/s. Harsher inputs
-#: (0.3 V step, 0.2 sin(10t) V, from theta2 = 135 deg and Table V.6's equilibrium, 2 s) stay below
-#: 4e-8 rad/s (linear) and 1.4e-7 rad/s (saturated). The stiffest mode of the arm on its stepper
-#: springs is 111 rad/s (theta2 = 0); RK4 is stable up to ~ 2.8 / 111 = 25 ms. Cost: ~3.5 us for an
-#: ``advance`` call of one substep, ~2.5 us per substep in longer calls (~0.5 us more saturated).
+#: Default largest RK4 substep [s] of :func:`make_rk4_stepper`'s ``advance``: one substep per step of
+#: the default co-simulation (0.5 ms), with the joint-angle error of the open-loop arm well inside
+#: 1e-6 rad per simulated second for either torque model (RK4 is fourth order, and stable far beyond
+#: it: the stiffest mode of the arm on its stepper springs is 111 rad/s). ``python -m
+#: plant_fmu.accuracy`` prints the error against DOP853 per substep and the cost of a substep;
+#: tests/plant_fmu/test_dynamics.py holds the default to the target.
 DEFAULT_MAX_SUBSTEP = 5e-4
 
 #: The end of the stepper's linear range (Fig. II.2): 45 electrical degrees of torque angle [rad(el)].
@@ -359,7 +353,7 @@ def state_derivative(state, u, params=TABLE_II_1, torque_model="linear"):
 def make_stepper_torque_law(params=TABLE_II_1, torque_model="linear"):
     """:func:`stepper_torque` in plain Python floats, for both joints at once.
 
-    The form of the law that the FMUs' inner loops call (numpy's ~1 us per call on scalars would
+    The form of the law that the FMUs' inner loops call (numpy's per-call overhead on scalars would
     cost more than the arithmetic); ``tests/plant_fmu/test_dynamics.py`` checks that it agrees with
     :func:`stepper_torque`.
 
@@ -467,7 +461,7 @@ def make_rk4_stepper(params=TABLE_II_1, torque_model="linear"):
     callable
         ``advance(state, u1_coeffs, u2_coeffs, h, max_substep) -> tuple`` of 6 floats. ``state`` is a
         6-sequence of floats (Eq. II.3.2); ``h >= 0`` and ``max_substep > 0`` in seconds
-        (:data:`DEFAULT_MAX_SUBSTEP` is the measured choice). ``h = 0`` returns the state unchanged.
+        (:data:`DEFAULT_MAX_SUBSTEP` is the default's). ``h = 0`` returns the state unchanged.
         Bad ``h``, ``max_substep`` or coefficient tuples raise :class:`InvalidParameterError`
         listing every problem; the state is not checked (speed).
 

@@ -7,8 +7,8 @@ by their name in the archive's external-inputs annotation, so commands are held 
 merged into the archive's parameter set in a temporary copy, which both engines apply in
 initialisation mode.
 
-How the engines step (measured with ``tests/cosim/fmi/test_container.py`` and
-``tests/cosim/fmi/test_engines.py``): like our :class:`~cosim.fmi.master.Master`, each takes one
+How the engines step (read from their sources; ``tests/cosim/fmi/test_container.py`` and
+``tests/cosim/fmi/test_engines.py`` check it): like our :class:`~cosim.fmi.master.Master`, each takes one
 ``doStep`` of every FMU from t to t + h and then passes once over the connections; none iterates on
 direct feedthrough.
 

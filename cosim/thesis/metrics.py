@@ -162,28 +162,11 @@ class SettlingBand:
 
 
 #: The settling band used for Table V.8: ``|theta_i - v_i| <= 0.5 %`` of the commanded step, on both
-#: joints, kept to the end of the record. This project's choice (the thesis gives no definition),
-#: made by comparing candidates with the 14 rows of Table V.8 (monolithic loop, 30 s records;
-#: ``python benchmarks/bench_reference.py --settling`` repeats it). Linear loop (thesis: 2.5 s in
-#: every row) / nonlinear loop (RMS and mean of ours - thesis over the 14 rows):
-#:
-#: ==============  ====================  ===================
-#: band            linear [s]            nonlinear RMS, mean
-#: ==============  ====================  ===================
-#: 5 % of step     1.48                  6.5 s, -6.4 s
-#: 2 % of step     1.81                  4.1 s, -3.9 s
-#: 1 % of step     2.06                  2.7 s, -1.9 s
-#: 0.6 % of step   2.24                  1.3 s, +0.1 s
-#: 0.5 % of step   2.31                  1.5 s, +0.6 s
-#: 0.3 % of step   2.49                  2.3 s, +1.7 s
-#: 0.1 deg         2.06 / 2.45 / 2.63    3.3 s, +0.1 s
-#: ==============  ====================  ===================
-#:
-#: (0.1 deg: for 10 / 30 / 50 deg steps.) No band gives both columns: 0.3 % reproduces the linear
-#: 2.5 s but runs 1.7 s long on the nonlinear column; 0.5-0.6 % fits the nonlinear column best and is
-#: 0.2-0.3 s short of the linear 2.5 s. A fixed band in degrees makes the linear time depend on the
-#: step size, which the thesis' constant 2.5 s does not show. 0.5 % is the round number of the best
-#: pair.
+#: joints, kept to the end of the record. This project's choice (the thesis gives no definition): of
+#: the candidate bands, the one closest to Table V.8's nonlinear column while near its linear 2.5 s; no
+#: band fits both columns, and a band fixed in degrees would make the linear time depend on the step
+#: size, which the thesis' constant 2.5 s does not show. ``python benchmarks/bench_reference.py
+#: --settling`` prints the candidates against the 14 rows of Table V.8.
 SETTLING_BAND = SettlingBand(relative=0.005)
 
 

@@ -329,7 +329,7 @@ def test_advance_tiny_step_slope_is_state_derivative(model):
 @pytest.fixture(scope="module")
 def references():
     """DOP853 references (rtol 1e-12, atol 1e-14) of the representative cases of plant_fmu.accuracy."""
-    t_end, h = 0.25, 1e-3  # DEFAULT_MAX_SUBSTEP's comment gives the 1 s measurement
+    t_end, h = 0.25, 1e-3  # `python -m plant_fmu.accuracy` prints the errors over 1 s
     refs = {}
     for model in ("linear", "saturated"):
         for input_name, derivs in accuracy.INPUTS.items():
@@ -361,7 +361,7 @@ def test_default_substep_accuracy_against_solve_ivp(references, model):
     for case, err in errors.items():
         assert err < 1e-6, (model, case, err)  # rad per simulated second
     if model == "linear":
-        assert max(errors.values()) < 1e-7  # 50x inside the target (see DEFAULT_MAX_SUBSTEP)
+        assert max(errors.values()) < 1e-7  # well inside the target, as DEFAULT_MAX_SUBSTEP promises
 
 
 def test_rk4_is_fourth_order(references):
