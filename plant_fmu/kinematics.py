@@ -18,13 +18,9 @@ from plant_fmu.parameters import TABLE_II_1
 THESIS_LINE_EQUILIBRIUM = (math.radians(133.95), math.radians(32.61))
 
 #: End-effector segment of Figs. V.16/V.17 [m]: x from -70 cm to +70 cm. The thesis states only x;
-#: y = 0.40 m is the tip of THESIS_LINE_EQUILIBRIUM (forward_kinematics gives (-0.69999, 0.39999654)
-#: m; inverse_kinematics of (-0.70, 0.40) gives (133.953, 32.605) deg). Along the line, with elbow +1:
-#: theta1 goes 133.95 -> -2.73 (at x = 0.42 m) -> 13.44 deg (a 136.7 deg excursion); theta2 goes
-#: 32.61 -> 123.13 (x = 0) -> 32.61 deg (90.5 deg); the absolute link-2 angle theta1 + theta2 goes
-#: 166.56 -> 182.73 -> 46.05 deg (136.7 deg). The thesis' "both v1 and v2 have changed more than 130
-#: deg" fits theta1 and the absolute link-2 angle, not the relative theta2. In 20 s the joint rates
-#: peak at about 17 deg/s (theta1) and 30 deg/s (theta2).
+#: y = 0.40 m is the tip at THESIS_LINE_EQUILIBRIUM (to 1e-5 m). Along the line (elbow +1) theta1 and
+#: the absolute link-2 angle theta1 + theta2 each sweep about 137 deg, the relative theta2 about 90 deg:
+#: the thesis' "both v1 and v2 have changed more than 130 deg" speaks of the absolute angles.
 THESIS_LINE = ((-0.70, 0.40), (0.70, 0.40))
 
 #: Durations of the straight-line task in Figs. V.16 and V.17 [s].

@@ -1,5 +1,5 @@
-"""The import graph of the packages: no cycle, layers that import one way, and imports inside
-functions only for optional dependencies.
+"""The import graph of the packages: no cycle, layers that import one way, imports inside functions
+only for optional dependencies, no private name used across modules; and no module too long.
 
 The graph is read from the source (``ast``), so it sees every import, also those inside functions,
 whether or not they run.
@@ -160,3 +160,67 @@ def test_imports_inside_functions_are_optional_dependencies_only(module):
         if in_function and not any(name == allowed or name.startswith(allowed + ".") for allowed in OPTIONAL)
     )
     assert not inner, f"{module} imports inside a function: {inner} (only {OPTIONAL} may be)"
+
+
+#: The longest a product module may be [lines]: past it a module does more than one job.
+MAX_MODULE_LINES = 700
+
+
+def _is_private(name):
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def _private_uses(module, source=None):
+    """(line, what) for each private name of another project module that ``module`` uses: imported
+    (``from m import _x``, ``import m._x``) or read as an attribute of an imported module (``m._x``).
+    ``source``: the module's text, default its file's."""
+    source = MODULES[module].read_text() if source is None else source
+    tree = ast.parse(source, filename=str(MODULES[module]))
+    uses, aliases = [], set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            names = _resolve(module, node)
+            if not any(_project(name) or name.split(".")[0] in FMU_MODULES for name in names):
+                continue
+            path = (node.module or "").split(".")
+            for alias in node.names:
+                if _is_private(alias.name) or any(_is_private(part) for part in path):
+                    uses.append((node.lineno, f"from {'.' * node.level}{node.module or ''} import {alias.name}"))
+                aliases.add(alias.asname or alias.name)
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if not (_project(alias.name) or alias.name.split(".")[0] in FMU_MODULES):
+                    continue
+                if any(_is_private(part) for part in alias.name.split(".")):
+                    uses.append((node.lineno, f"import {alias.name}"))
+                aliases.add(alias.asname or alias.name.split(".")[0])
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and _is_private(node.attr):
+            root = node.value
+            while isinstance(root, ast.Attribute):
+                root = root.value
+            if isinstance(root, ast.Name) and root.id in aliases:
+                uses.append((node.lineno, ast.unparse(node)))
+    return sorted(uses)
+
+
+def test_the_private_import_check_sees_one():
+    """The check below, on a module text written to break the rule (it must not pass by seeing nothing)."""
+    source = ("from controller_fmu.design import _pad_degree\nfrom .poles import _format\nimport numpy as np\n"
+              "import armcosim_fmi_support as fmi\nfmi._INPUT\nnp._private\nfmi.__doc__\n")
+    found = [what for _, what in _private_uses("controller_fmu.manipulator", source)]
+    assert found == ["from controller_fmu.design import _pad_degree", "from .poles import _format", "fmi._INPUT"]
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_no_module_uses_a_private_name_of_another(module):
+    """What another module needs is public (with a docstring); ``_name`` stays inside its module."""
+    uses = _private_uses(module)
+    assert not uses, f"{module} uses private names of other modules: " + "; ".join(
+        f"line {line}: {what}" for line, what in uses)
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_no_module_is_longer_than_the_limit(module):
+    lines = len(MODULES[module].read_text().splitlines())
+    assert lines <= MAX_MODULE_LINES, f"{module} has {lines} lines (at most {MAX_MODULE_LINES}): give its jobs modules"
