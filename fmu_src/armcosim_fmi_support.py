@@ -336,23 +336,26 @@ class CosimSlave(Fmi2Slave, metaclass=workarounds.SlaveClass):
             self.on_read(vrs, values)
         return values
 
-    @_guarded
-    def get_integer(self, vrs):
-        self._check_readable(vrs, "Integer")
+    def _get(self, vrs, type_name, convert):
+        self._check_readable(vrs, type_name)
         if self._stale and not self._computed.isdisjoint(vrs):
             self._refresh()
-        return [int(self._val[vr]) for vr in vrs]
+        return [convert(self._val[vr]) for vr in vrs]
+
+    @_guarded
+    def get_integer(self, vrs):
+        return self._get(vrs, "Integer", int)
 
     @_guarded
     def get_boolean(self, vrs):
-        self._check_readable(vrs, "Boolean")
-        if self._stale and not self._computed.isdisjoint(vrs):
-            self._refresh()
-        return [bool(self._val[vr]) for vr in vrs]
+        return self._get(vrs, "Boolean", bool)
+
+    def _refuse_strings(self, vrs):
+        self._fail([f"{self._name(vr)} (value reference {vr}) is not a String variable" for vr in vrs])
 
     @_guarded
     def get_string(self, vrs):
-        self._fail([f"{self._name(vr)} (value reference {vr}) is not a String variable" for vr in vrs])
+        self._refuse_strings(vrs)
 
     def _set(self, vrs, values, type_name, convert):
         kinds = self._kind_by_type[type_name]
@@ -413,7 +416,7 @@ class CosimSlave(Fmi2Slave, metaclass=workarounds.SlaveClass):
 
     @_guarded
     def set_string(self, vrs, values):
-        self._fail([f"{self._name(vr)} (value reference {vr}) is not a String variable" for vr in vrs])
+        self._refuse_strings(vrs)
 
     # ------------------------------------------------------------------ FMU state
     @_guarded

@@ -479,7 +479,7 @@ def make_rk4_stepper(params=TABLE_II_1, torque_model="linear"):
     """
     _check_torque_model(torque_model)
     k1, k2, k3 = params.k1, params.k2, params.k3
-    kf, kv, tmax = params.kf, params.kv, params.tau_max
+    kf, kv, ktau, tmax = params.kf, params.kv, params.ktau, params.tau_max
     k23 = k2 * k3 - k3 * k3  # Eq. II.2.6: det = k2 k3 - k3^2 - k1^2 cos^2(theta2)
     k1sq = k1 * k1
     two_k1 = 2.0 * k1
@@ -501,16 +501,11 @@ def make_rk4_stepper(params=TABLE_II_1, torque_model="linear"):
         return (k3 * a4 - a2 * a5) * inv, ((k2 + two_k1 * c) * a5 - a2 * a4) * inv  # II.2.5
 
     def accel_saturated(th1, th2, w1, w2, p1, p2):
-        # also returns which plateau each torque is on (-1, 0, +1), coded t1 + 3 t2
-        t1, t2 = law(p1 - th1, p2 - th2)
+        # accel, and which plateau each torque is on (-1, 0, +1), coded t1 + 3 t2 (the law clips
+        # ktau lag at +-tau_max, so the clipped torque is on a plateau iff ktau lag is beyond it)
+        t1, t2 = ktau * (p1 - th1), ktau * (p2 - th2)
         code = (t1 >= tmax) - (t1 <= -tmax) + 3 * ((t2 >= tmax) - (t2 <= -tmax))
-        c = cos(th2)
-        ks = k1 * sin(th2)
-        a2 = k3 + k1 * c  # Eq. II.2.4
-        a4 = t1 + ks * w2 * (w2 + 2.0 * w1) - kf * w1
-        a5 = t2 - ks * w1 * w1 - kf * w2
-        inv = 1.0 / (k23 - k1sq * c * c)
-        return (k3 * a4 - a2 * a5) * inv, ((k2 + two_k1 * c) * a5 - a2 * a4) * inv, code
+        return accel(th1, th2, w1, w2, p1, p2) + (code,)
 
     def span_saturated(th1, th2, w1, w2, x50, x60, pp, qq, t0, dt, n, refine):
         # n RK4 substeps of dt from local time t0; a substep whose stages see the torque cross a

@@ -17,6 +17,23 @@ def _pyplot():
     return plt
 
 
+def _save(plt, figure, path):
+    """Write the figure to ``path`` (PNG, 90 dpi) and close it."""
+    figure.savefig(path, dpi=90)
+    plt.close(figure)
+    return path
+
+
+def _save_log_plot(plt, figure, axis, path, xlabel, ylabel, title):
+    """Label, grid and legend of a log-log error plot, then :func:`_save`."""
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel(ylabel)
+    axis.set_title(title)
+    axis.grid(True, which="both", alpha=0.3)
+    axis.legend(fontsize=8)
+    return _save(plt, figure, path)
+
+
 def four_panel_figure(linear, nonlinear, path, title, tau_max=4.3, command=None, labels=("linear", "nonlinear")):
     """Write a Figure V.1-style PNG.
 
@@ -63,9 +80,7 @@ def four_panel_figure(linear, nonlinear, path, title, tau_max=4.3, command=None,
         axis.set_xlabel("time [s]")
         axis.grid(True, alpha=0.3)
     figure.suptitle(title)
-    figure.savefig(path, dpi=90)
-    plt.close(figure)
-    return path
+    return _save(plt, figure, path)
 
 
 def trajectory_figure(nonlinear, linear, command_xy, path, title, tau_max=4.3):
@@ -98,9 +113,7 @@ def trajectory_figure(nonlinear, linear, command_xy, path, title, tau_max=4.3):
     for axis in axes.ravel():
         axis.grid(True, alpha=0.3)
     figure.suptitle(title)
-    figure.savefig(path, dpi=90)
-    plt.close(figure)
-    return path
+    return _save(plt, figure, path)
 
 
 def coupling_error_figure(rows, path, title):
@@ -115,14 +128,8 @@ def coupling_error_figure(rows, path, title):
         steps = [h * 1e3 for h, e in points if math.isfinite(e)]
         errors = [e for h, e in points if math.isfinite(e)]
         axis.loglog(steps, errors, "o-", label=scheme)
-    axis.set_xlabel("communication step [ms]")
-    axis.set_ylabel("max deviation from the monolithic loop [deg]")
-    axis.set_title(title)
-    axis.grid(True, which="both", alpha=0.3)
-    axis.legend(fontsize=8)
-    figure.savefig(path, dpi=90)
-    plt.close(figure)
-    return path
+    return _save_log_plot(plt, figure, axis, path, "communication step [ms]",
+                          "max deviation from the monolithic loop [deg]", title)
 
 
 def digital_error_figure(rows, path, title, step_deg=10.0):
@@ -140,14 +147,8 @@ def digital_error_figure(rows, path, title, step_deg=10.0):
             if points:
                 axis.loglog([T * 1e3 for T, _ in points], [e for _, e in points], style, label=f"{method}, {plant} arm")
     axis.axhline(0.1, color="k", linestyle=":", linewidth=0.8, label="0.1 deg")
-    axis.set_xlabel("sample period T [ms]")
-    axis.set_ylabel("max deviation from the continuous design [deg]")
-    axis.set_title(title)
-    axis.grid(True, which="both", alpha=0.3)
-    axis.legend(fontsize=8)
-    figure.savefig(path, dpi=90)
-    plt.close(figure)
-    return path
+    return _save_log_plot(plt, figure, axis, path, "sample period T [ms]",
+                          "max deviation from the continuous design [deg]", title)
 
 
 def map_figure(grid, theta2, steps, path, title):
@@ -159,9 +160,7 @@ def map_figure(grid, theta2, steps, path, title):
     axis.set_xlabel("theta20 [deg]")
     axis.set_ylabel("step of both joints [deg]")
     axis.set_title(title)
-    figure.savefig(path, dpi=90)
-    plt.close(figure)
-    return path
+    return _save(plt, figure, path)
 
 
 def payload_figure(rows, path, field, label):
@@ -175,6 +174,4 @@ def payload_figure(rows, path, field, label):
     axis.set_ylabel(label)
     axis.grid(True, alpha=0.3)
     axis.legend(fontsize=8)
-    figure.savefig(path, dpi=90)
-    plt.close(figure)
-    return path
+    return _save(plt, figure, path)

@@ -359,8 +359,7 @@ def max_abs_torque(result):
     -------
     numpy.ndarray, shape (2,)
     """
-    _check_result(result, "result", fields=("tau1", "tau2"))
-    return np.array([np.max(np.abs(result["tau1"])), np.max(np.abs(result["tau2"]))])
+    return _largest_magnitudes(result, ("tau1", "tau2"))
 
 
 def max_torque_angle(result):
@@ -376,8 +375,13 @@ def max_torque_angle(result):
     -------
     numpy.ndarray, shape (2,)
     """
-    _check_result(result, "result", fields=("dtheta_e1", "dtheta_e2"))
-    return np.array([np.max(np.abs(result["dtheta_e1"])), np.max(np.abs(result["dtheta_e2"]))])
+    return _largest_magnitudes(result, ("dtheta_e1", "dtheta_e2"))
+
+
+def _largest_magnitudes(result, fields):
+    """max |result[field]| over the samples, per field (the fields checked first)."""
+    _check_result(result, "result", fields=fields)
+    return np.array([np.max(np.abs(result[field])) for field in fields])
 
 
 def slips(result):
@@ -386,9 +390,9 @@ def slips(result):
 
     With the thesis' linear torque model this is ``|tau| > tau_max`` (4.3 N.m); with PlanarArm's
     saturating model the torque stays at 4.3 N.m while the angle grows, and the criterion still
-    fires. Evaluated on the output samples: after a step the torque peaks about 5.7 ms later (the
-    -900/-800 poles), so sample at 1 ms or finer near steps (10 ms under-reads the peak by ~2 %; the
-    10 deg row at theta20 = 0 peaks at 4.255 N.m, 1 % under the limit).
+    fires. Evaluated on the output samples: after a step the torque peaks within milliseconds (the
+    -900/-800 poles), so sample at 1 ms or finer near steps; a coarser grid under-reads the peak,
+    which decides the rows of Table V.8 whose peak lies near the limit.
 
     Parameters
     ----------

@@ -39,6 +39,21 @@ PAYLOAD_THETA2 = (-90.0, -45.0, 0.0, 45.0, 90.0, 135.0)
 GOOD_ENOUGH_ERROR_DEG = 1.0
 
 
+def _run_study(cases, swept, out_dir, fmu_dir, **options):
+    """The sweep of a study into ``out_dir`` (:func:`cosim.thesis.sweep.run_sweep`), and its figures folder.
+
+    Returns
+    -------
+    rows : list of dict
+    figures : pathlib.Path
+        ``out_dir/figures``, created.
+    """
+    rows = run_sweep(cases, out_dir, fmu_dir, swept=swept, **options)
+    figures = out_dir / "figures"
+    figures.mkdir(exist_ok=True)
+    return rows, figures
+
+
 def envelope_study(out_dir, fmu_dir, theta2=ENVELOPE_THETA2, steps=ENVELOPE_STEPS, scheduler=None, workers=None,
                    stop_time=15.0, retry_failed=False):
     """Sweep theta20 x step at theta10 = 0 and write ``out_dir/envelope.md`` with its maps.
@@ -51,11 +66,9 @@ def envelope_study(out_dir, fmu_dir, theta2=ENVELOPE_THETA2, steps=ENVELOPE_STEP
         The sweep's rows.
     """
     out_dir = Path(out_dir)
-    cases = sweep_cases(theta2=tuple(theta2), step1=tuple(steps))
-    rows = run_sweep(cases, out_dir, fmu_dir, swept={"theta2", "step1"}, scheduler=scheduler, workers=workers,
-                     stop_time=stop_time, retry_failed=retry_failed)
-    figures = out_dir / "figures"
-    figures.mkdir(exist_ok=True)
+    rows, figures = _run_study(sweep_cases(theta2=tuple(theta2), step1=tuple(steps)), {"theta2", "step1"}, out_dir,
+                               fmu_dir, scheduler=scheduler, workers=workers, stop_time=stop_time,
+                               retry_failed=retry_failed)
     theta2 = sorted({row["theta2"] for row in rows})
     steps = sorted({row["step1"] for row in rows})
     grids = {}
@@ -138,11 +151,9 @@ def payload_study(out_dir, fmu_dir, payloads=PAYLOADS, theta2=PAYLOAD_THETA2, st
     """
     out_dir = Path(out_dir)
     cases = sweep_cases(theta2=tuple(theta2), step1=(float(step),), payload=tuple(payloads))
-    rows = run_sweep(cases, out_dir, fmu_dir, swept={"theta2", "payload"}, scheduler=scheduler, workers=workers,
-                     stop_time=stop_time, retry_failed=retry_failed)
+    rows, figures = _run_study(cases, {"theta2", "payload"}, out_dir, fmu_dir, scheduler=scheduler, workers=workers,
+                               stop_time=stop_time, retry_failed=retry_failed)
     thresholds = {angle: unstable_payload(math.radians(angle)) for angle in sorted({r["theta2"] for r in rows})}
-    figures = out_dir / "figures"
-    figures.mkdir(exist_ok=True)
     payload_figure(rows, figures / "payload_overshoot.png", "nl_po", "nonlinear peak overshoot [deg]")
     payload_figure(rows, figures / "payload_settling.png", "nl_st", "nonlinear settling time [s]")
     lines = [

@@ -18,7 +18,7 @@ from plant_fmu.linearization import linear_coefficients, linearize
 from plant_fmu.parameters import TABLE_II_1
 
 from ..error_bounds import solve_error_bound
-from .random_systems import random_pole_set
+from .random_systems import random_plant, random_pole_set
 from .sampled_loop_by_hand import arm, assert_exact_poles, characteristic_ratio, sampled_loop, zoh
 
 
@@ -86,12 +86,8 @@ def _random_cases(count=30, seed=2024):
     rng = np.random.default_rng(seed)
     cases = []
     while len(cases) < count:
-        n = int(rng.integers(1, 7))
-        m = int(rng.integers(1, min(2, n) + 1))
-        p = int(rng.integers(1, 3))
-        A = rng.normal(size=(n, n)) / np.sqrt(n)
-        B, C = rng.normal(size=(n, m)), rng.normal(size=(p, n))
-        D = rng.normal(size=(p, m)) if rng.random() < 0.3 else np.zeros((p, m))
+        A, B, C, D = random_plant(rng, 6, 2, 2)
+        n, m = B.shape
         T = float(rng.uniform(0.01, 0.3))
         A_d, B_d = delta_sampling(A, B, T)
         form = controllable_companion_form(A_d, B_d, C, D)

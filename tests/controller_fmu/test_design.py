@@ -35,7 +35,7 @@ from ..error_bounds import (
     identity_residual_effect,
     solve_error_bound,
 )
-from .random_systems import random_pole_set
+from .random_systems import random_plant, random_pole_set
 
 SISO_A = np.array([[2.0, 3.0], [1.0, 0.0]])  # T(s) = (s+2)/(s^2-2s-3), controllable form
 SISO_B = np.array([[1.0], [0.0]])
@@ -67,12 +67,8 @@ def _random_cases(count=40, seed=2024):
     rng = np.random.default_rng(seed)
     cases = []
     while len(cases) < count:
-        n = int(rng.integers(1, 9))
-        m = int(rng.integers(1, min(3, n) + 1))
-        p = int(rng.integers(1, 4))
-        A = rng.normal(size=(n, n)) / np.sqrt(n)
-        B, C = rng.normal(size=(n, m)), rng.normal(size=(p, n))
-        D = rng.normal(size=(p, m)) if rng.random() < 0.3 else np.zeros((p, m))
+        A, B, C, D = random_plant(rng, 8, 3, 3)
+        n, m = B.shape
         form = controllable_companion_form(A, B, C, D)
         R, P, _ = structure_theorem(A, B, C, D)
         e = eliminant_matrix(R, P)
