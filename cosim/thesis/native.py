@@ -3,7 +3,7 @@
 
 :func:`export_c_controller` designs the controller now, in Python (:func:`controller_fmu.digital_design`
 at the equilibrium and sample period asked for), and writes it with
-:func:`cosim.fmi.native_fmu.write_discrete_controller_fmu` as ``DigitalPolePlacementControllerC.fmu``:
+:func:`cosim.fmi.build.write_discrete_controller_fmu` as ``DigitalPolePlacementControllerC.fmu``:
 the difference equation's matrices, theta_eq and T fixed in it, the design's poles and sample period
 in its description and as read-only values. It needs no Python at run time, and it behaves as
 DigitalPolePlacementController.fmu with the same parameters does.

@@ -15,6 +15,7 @@ from cosim.fmi.container import write_container_fmu
 from cosim.fmi.engines import run_ssp
 from cosim.fmi.ssp import write_ssp
 from cosim.thesis.experiments import closed_loop_description, controller_kind, simulate_closed_loop
+from cosim.thesis.native import export_c_controller
 from cosim.thesis.signals import StepCommand
 
 from .test_other_tools import deviation_deg, fmucontainer
@@ -51,8 +52,19 @@ def test_the_description_names_the_design(c_controller):
     md = read_model_description(str(c_controller))
     assert md.coSimulation.modelIdentifier == "DigitalPolePlacementControllerC"
     assert "T = 0.001 s" in md.description and "-900" in md.description
+    # the delta redesign places 2 m = 4 delay observer poles (deadbeat by default), beside the s-plane ones
+    assert "and 4 delay observer poles at z = 0, 0, 0, 0." in md.description
     assert float(md.defaultExperiment.stepSize) == T
     assert controller_kind(c_controller) == "fixed"
+
+
+@pytest.mark.parametrize("method", ["zoh", "tustin"])
+def test_an_emulations_description_claims_no_delay_observer_poles(method, tmp_path):
+    # an emulation discretises the continuous compensator: its poles are e^(sT) of the s-plane design, no more
+    path = export_c_controller(tmp_path, THETA_EQ, T, method=method, platforms=["linux64"])
+    description = read_model_description(str(path)).description
+    assert f"the {method} design" in description and "roots of |Q| -0.5, -1, -1.1, -1.5." in description
+    assert "delay observer" not in description
 
 
 def _drive(path, start_values, inputs, steps):
