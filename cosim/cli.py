@@ -497,6 +497,17 @@ def _command_reproduce(arguments):
     return reproduce(Path(arguments.out), workers=arguments.workers, quick=arguments.quick, fmu_dir=arguments.fmu_dir)
 
 
+def _add_sweep_run_options(parser, stop_time_help, out_help):
+    """The options of every command that runs a sweep on Dask: its length, cluster, folder and FMUs."""
+    parser.add_argument("--stop-time", type=_finite_float("--stop-time"), default=15.0, help=stop_time_help)
+    parser.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT")
+    parser.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
+    parser.add_argument("--out", required=True, help=out_help)
+    parser.add_argument("--retry-failed", action="store_true",
+                        help="run the cases stored as failed (a run that did not reach the end) again")
+    parser.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs (default OUT/fmus)")
+
+
 def build_parser():
     parser = _Parser(prog="armcosim", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -571,13 +582,8 @@ def build_parser():
     sweep.add_argument("--comm-step", help="communication step [s] (default: the controller's default)")
     sweep.add_argument("--controller", default="continuous", help="continuous, digital, or both: continuous,digital")
     sweep.add_argument("--sample-period", help="digital controller: T [s] (default 0.001)")
-    sweep.add_argument("--stop-time", type=_finite_float("--stop-time"), default=15.0, help="[s] (Table V.8: 15)")
-    sweep.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT")
-    sweep.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
-    sweep.add_argument("--out", required=True, help="output directory (sweep.csv, cases/); a rerun resumes")
-    sweep.add_argument("--retry-failed", action="store_true",
-                       help="run the cases stored as failed (a run that did not reach the end) again")
-    sweep.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs (default OUT/fmus)")
+    _add_sweep_run_options(sweep, stop_time_help="[s] (Table V.8: 15)",
+                           out_help="output directory (sweep.csv, cases/); a rerun resumes")
     sweep.set_defaults(handler=_command_sweep)
 
     for name, handler, text in (("envelope", _command_envelope, "the operating envelope: theta20 x step maps"),
@@ -589,13 +595,7 @@ def build_parser():
         else:
             command.add_argument("--payload", help="payloads [kg] (default 0,0.25,0.5,1,1.5,2,3)")
             command.add_argument("--step", type=_finite_float("--step"), default=10.0, help="step of both joints [deg]")
-        command.add_argument("--stop-time", type=_finite_float("--stop-time"), default=15.0, help="[s]")
-        command.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT")
-        command.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
-        command.add_argument("--out", required=True, help="output directory; a rerun resumes")
-        command.add_argument("--retry-failed", action="store_true",
-                             help="run the cases stored as failed (a run that did not reach the end) again")
-        command.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs (default OUT/fmus)")
+        _add_sweep_run_options(command, stop_time_help="[s]", out_help="output directory; a rerun resumes")
         command.set_defaults(handler=handler)
 
     study = commands.add_parser("reproduce", help="all of Chapter V: tables, figures, report")

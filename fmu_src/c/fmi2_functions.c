@@ -849,19 +849,26 @@ static fmi2Status status_unavailable(Instance *c, const char *function, fmi2Stat
                    "fmi2Pending or fmi2Discard)", function, kind);
 }
 
-fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status *value) {
+/* the instance of an fmi2Get*Status call, or NULL (logged, fmi2Error) if it may not be made */
+static Instance *status_instance(fmi2Component component, const char *function, const void *value) {
     Instance *c = as_instance(component);
+    if (c == NULL || !allowed(c, function, STATUS_MODES)) return NULL;
+    if (value == NULL) {
+        fail(c, "%s: value is NULL", function);
+        return NULL;
+    }
+    return c;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status *value) {
+    Instance *c = status_instance(component, "fmi2GetStatus", value);
     if (c == NULL) return fmi2Error;
-    if (!allowed(c, "fmi2GetStatus", STATUS_MODES)) return fmi2Error;
-    if (value == NULL) return fail(c, "fmi2GetStatus: value is NULL");
     return status_unavailable(c, "fmi2GetStatus", s);
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real *value) {
-    Instance *c = as_instance(component);
+    Instance *c = status_instance(component, "fmi2GetRealStatus", value);
     if (c == NULL) return fmi2Error;
-    if (!allowed(c, "fmi2GetRealStatus", STATUS_MODES)) return fmi2Error;
-    if (value == NULL) return fail(c, "fmi2GetRealStatus: value is NULL");
     if (s == fmi2LastSuccessfulTime) {
         *value = c->s->time;
         return fmi2OK;
@@ -870,18 +877,14 @@ fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fm
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component component, const fmi2StatusKind s, fmi2Integer *value) {
-    Instance *c = as_instance(component);
+    Instance *c = status_instance(component, "fmi2GetIntegerStatus", value);
     if (c == NULL) return fmi2Error;
-    if (!allowed(c, "fmi2GetIntegerStatus", STATUS_MODES)) return fmi2Error;
-    if (value == NULL) return fail(c, "fmi2GetIntegerStatus: value is NULL");
     return status_unavailable(c, "fmi2GetIntegerStatus", s);
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s, fmi2Boolean *value) {
-    Instance *c = as_instance(component);
+    Instance *c = status_instance(component, "fmi2GetBooleanStatus", value);
     if (c == NULL) return fmi2Error;
-    if (!allowed(c, "fmi2GetBooleanStatus", STATUS_MODES)) return fmi2Error;
-    if (value == NULL) return fail(c, "fmi2GetBooleanStatus: value is NULL");
     if (s == fmi2Terminated) {
         *value = fmi2False; /* the slave never asks to end the simulation */
         return fmi2OK;
@@ -890,10 +893,8 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s,
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component component, const fmi2StatusKind s, fmi2String *value) {
-    Instance *c = as_instance(component);
+    Instance *c = status_instance(component, "fmi2GetStringStatus", value);
     if (c == NULL) return fmi2Error;
-    if (!allowed(c, "fmi2GetStringStatus", STATUS_MODES)) return fmi2Error;
-    if (value == NULL) return fail(c, "fmi2GetStringStatus: value is NULL");
     return status_unavailable(c, "fmi2GetStringStatus", s);
 }
 

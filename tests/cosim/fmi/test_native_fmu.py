@@ -481,6 +481,23 @@ def test_status_queries(new_controller):
     c.fmu.terminate()
 
 
+@pytest.mark.parametrize("function, value_type", [("fmi2GetStatus", "c_int"), ("fmi2GetRealStatus", "c_double"),
+                                                 ("fmi2GetIntegerStatus", "c_int"), ("fmi2GetBooleanStatus", "c_int"),
+                                                 ("fmi2GetStringStatus", "c_char_p")])
+def test_a_status_query_with_no_value_or_before_a_step_is_an_error(new_controller, function, value_type):
+    import ctypes
+
+    c = new_controller()
+    c.start(THETA_EQ * 2)
+    assert c.raw(function, fmi2LastSuccessfulTime, None) == FMI2_ERROR
+    assert c.errors() == [("logStatusError", f"{function}: value is NULL")]
+    early = new_controller("early")  # FMI 2.0: status queries only after a step (or terminate)
+    early.fmu.setupExperiment(startTime=0.0)
+    value = getattr(ctypes, value_type)()
+    assert early.raw(function, fmi2LastSuccessfulTime, ctypes.byref(value)) == FMI2_ERROR
+    assert len(early.errors()) == 1 and early.errors()[0][1].startswith(f"{function} is not allowed in state")
+
+
 def test_wrong_guid_or_type_is_refused_at_instantiation(unzipped, md):
     messages = []
 
