@@ -123,6 +123,7 @@ class CosimSlave(Fmi2Slave, metaclass=workarounds.SlaveClass):
         self._stale = True
         self._built_for = None
         self._check_bundled_sources()
+        workarounds.release_at_exit(self.resources)
 
     # ------------------------------------------------------------------ variables and XML
     @classmethod

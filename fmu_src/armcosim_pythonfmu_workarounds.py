@@ -17,19 +17,35 @@ C++ sources; tests/fmu_src/test_errors.py and test_state.py fail if a release ch
    the class body's tables). :class:`SlaveClass`, the slaves' metaclass, returns the class the
    module already has when the class statement runs again in such a rerun, and gives the module's
    globals back the reference pythonfmu takes.
+3. On Linux the export library's static ``pyState`` (a ``std::shared_ptr``) is destroyed among the
+   process's exit handlers, and the library's destructor (``finalizePythonInterpreter``, run later
+   by the dynamic loader) resets it again: it decrements the use count inside the freed control
+   block. Depending on the heap's state at exit that write is harmless or corrupts malloc's lists,
+   and the host aborts after its work is done ("corrupted double-linked list", exit status -6), as
+   ``fmpy simulate`` of a pythonfmu FMU does now and then. :func:`release_at_exit` has the
+   interpreter call ``finalizePythonInterpreter`` once more in its own exit (Python's ``atexit``,
+   which runs before those handlers), so the pointer is null when the late calls come and they do
+   nothing. (On Windows the library's ``DllMain`` resets it before the C++ runtime's cleanup.)
 """
 from __future__ import annotations
 
+import atexit
 import ctypes
+import os
 import sys
 from abc import ABCMeta
-from typing import List
+from pathlib import Path
+from typing import List, Set
 
-__all__ = ["PINNED", "SlaveClass", "pin"]
+__all__ = ["PINNED", "SlaveClass", "pin", "release_at_exit"]
 
 #: One extra reference to (class, instance, log queue) per exception raised out of a slave. Never
 #: emptied: pythonfmu may release these objects at any later call.
 PINNED: List[tuple] = []
+
+#: The export libraries whose Python state :func:`release_at_exit` releases when the interpreter
+#: exits (defect 3).
+RELEASED_AT_EXIT: Set[str] = set()
 
 # Set in the locals of a rerun of a slave script once its globals got their reference back.
 _RERUN_MARK = "__armcosim_rerun__"
@@ -71,3 +87,33 @@ class SlaveClass(ABCMeta):
                     ctypes.pythonapi.Py_IncRef(ctypes.py_object(frame.f_globals))
                 return existing
         return super().__new__(mcls, name, bases, namespace, **kwargs)
+
+
+def release_at_exit(resources):
+    """Release the export library's Python state when the interpreter exits (defect 3).
+
+    Parameters
+    ----------
+    resources : str
+        The FMU's resources folder as pythonfmu passes it to the slave; the export library is the
+        FMU's ``binaries/linux64/*.so`` beside it.
+    """
+    if not sys.platform.startswith("linux") or not resources:
+        return
+    if not RELEASED_AT_EXIT:
+        atexit.register(_release_python_states)
+    for library in (Path(resources).parent / "binaries" / "linux64").glob("*.so"):
+        RELEASED_AT_EXIT.add(str(library))
+
+
+def _release_python_states():
+    for path in sorted(RELEASED_AT_EXIT):
+        try:
+            # only a library still loaded: RTLD_NOLOAD neither loads nor initialises one
+            library = ctypes.CDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_LAZY)
+        except OSError:
+            continue
+        finalize = getattr(library, "finalizePythonInterpreter", None)
+        if finalize is not None:
+            finalize.restype = None
+            finalize()  # a CDLL call releases the GIL, as a PyState's thread may need it
