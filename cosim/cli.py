@@ -2,8 +2,8 @@
 
 Sub-commands: ``design`` (Tables V.1-V.7), ``build`` (the FMUs), ``simulate`` (one co-simulated
 experiment), ``export-c`` (the digital controller as a native C FMU), ``sweep``, ``envelope`` and
-``payload`` (studies on Dask) and ``reproduce`` (all of Chapter V). Angles on the command line are in
-degrees; all files are SI. Bad input ends with a one-line message and exit status 2, never a traceback.
+``payload`` (studies on Dask), ``reproduce`` (all of Chapter V) and ``conclusions`` (Chapter VI's
+open questions). Angles on the command line are in degrees; all files are SI. Bad input ends with a one-line message and exit status 2, never a traceback.
 """
 import argparse
 import json
@@ -29,6 +29,8 @@ from cosim.fmi.native_fmu import (
     check_platforms,
 )
 from cosim.fmi.results import CsvWriter
+from cosim.thesis.conclusions import QUICK_POLE_PAIRS, QUICK_ROWS, REAL_POLE_PAIRS, conclusions
+from cosim.thesis.cases import TABLE_V8_CASES
 from cosim.thesis.experiments import (
     DEFAULT_COMM_STEP,
     DESIGN_METHODS,
@@ -491,6 +493,20 @@ def _command_payload(arguments):
     return 0
 
 
+def _command_conclusions(arguments):
+    out = Path(arguments.out)
+    fmus = _fmus(arguments.fmu_dir or out / "fmus")
+    rows, pairs = (QUICK_ROWS, QUICK_POLE_PAIRS) if arguments.quick else (TABLE_V8_CASES, REAL_POLE_PAIRS)
+    print(f"conclusions: {len(rows)} rows of Table V.8, {len(pairs)} pairs of real poles, into {out}; "
+          f"{'scheduler ' + arguments.scheduler if arguments.scheduler else 'a local Dask cluster'}")
+    started = time.perf_counter()
+    conclusions(out, Path(fmus["PlanarArm"]).parent, scheduler=arguments.scheduler, workers=arguments.workers,
+                rows=rows, pole_pairs=pairs, stop_time=arguments.stop_time)
+    print(f"wrote {out / 'conclusions.md'}, {out / 'reduced_order.csv'}, {out / 'slip_remedies.csv'} and "
+          f"{out / 'figures'} in {time.perf_counter() - started:.0f} s")
+    return 0
+
+
 def _command_reproduce(arguments):
     if not arguments.workers >= 1:
         raise CommandLineError(f"--workers must be a whole number >= 1; got {arguments.workers}")
@@ -597,6 +613,19 @@ def build_parser():
             command.add_argument("--step", type=_finite_float("--step"), default=10.0, help="step of both joints [deg]")
         _add_sweep_run_options(command, stop_time_help="[s]", out_help="output directory; a rerun resumes")
         command.set_defaults(handler=handler)
+
+    answers = commands.add_parser(
+        "conclusions", help="Chapter VI's open questions: the fourth-order approximation, torque and ramp against slip")
+    answers.add_argument("--out", required=True, help="output directory (conclusions.md, reduced_order.csv, "
+                                                      "slip_remedies.csv, figures/); a rerun resumes")
+    answers.add_argument("--stop-time", type=_finite_float("--stop-time"), default=15.0,
+                         help="[s] of each Table V.8 case (Table V.8: 15)")
+    answers.add_argument("--quick", action="store_true",
+                         help="a smoke test: rows 0/0/10 and 0/0/30, real poles -90, -80 only")
+    answers.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT")
+    answers.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
+    answers.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs (default OUT/fmus)")
+    answers.set_defaults(handler=_command_conclusions)
 
     study = commands.add_parser("reproduce", help="all of Chapter V: tables, figures, report")
     study.add_argument("--out", required=True, help="output directory")

@@ -58,11 +58,11 @@ def design_variables():
     return variables
 
 
-def gain_variables():
-    """g11..g22, the command gain G of the design, as calculated parameters."""
+def gain_variables(design_inputs=DESIGN_INPUTS):
+    """g11..g22, the command gain G of the design, as calculated parameters (depending on ``design_inputs``)."""
     return [
         md.calculated_parameter(f"g{i}{j}", "V/rad", f"element ({i},{j}) of the input gain G (Eq. IV.1.10)",
-                                 initial_depends_on=DESIGN_INPUTS)
+                                 initial_depends_on=design_inputs)
         for i, j in ((1, 1), (1, 2), (2, 1), (2, 2))
     ]
 

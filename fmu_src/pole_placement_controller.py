@@ -31,6 +31,7 @@ import armcosim_model_description as md
 from controller_fmu import manipulator_design
 from controller_fmu.discretization import polynomial_hold_discretization
 from controller_fmu.input_history import InputHistory
+from controller_fmu.reduced_order import fourth_order_design
 from controller_fmu.step_map_cache import StepMapCache
 
 
@@ -51,9 +52,16 @@ def _sigma_text(k):
 
 def _variables():
     law = "u = G (v - theta_eq) + Q^-1(s)[K(s) u + H(s) y] (Eq. IV.2.5)"
+    design_inputs = common.DESIGN_INPUTS + ("design_order",)
     variables = common.interface_variables(law, depends_on=common.INPUTS,
-                                           initial_depends_on=common.INPUTS + ("theta1_eq",) + common.DESIGN_INPUTS)
+                                           initial_depends_on=common.INPUTS + ("theta1_eq",) + design_inputs)
     variables += common.design_variables()
+    variables.append(md.integer_parameter(
+        "design_order", 6,
+        "the arm model the compensator is designed on: 6 the linearisation (Ch. IV's decoupled design, "
+        "poles p1..p6); 4 the linearisation without its fast elastic mode (controller_fmu.reduced_order: "
+        "poles p1, p2, p4, p5, the real p3, p6 placed at infinity; obs1..obs4 as for 6)",
+        min=4, max=6))
     variables.append(md.integer_parameter(
         "input_extrapolation_order", 0,
         "how y1, y2 are applied over a communication step: 0 held, 1 linear, 2 quadratic extrapolation "
@@ -64,10 +72,10 @@ def _variables():
         "what the K(s)u path assumes the plant does with u over a step: 0 held, 1 linear, 2 quadratic "
         "extrapolation of this FMU's own outputs; must equal the plant's input_extrapolation_order",
         min=0, max=2))
-    variables += common.gain_variables()
+    variables += common.gain_variables(design_inputs)
     for k in range(36):
         variables.append(md.calculated_parameter(f"sigma{k}", None, f"sigma{k}: " + _sigma_text(k),
-                                                  initial_depends_on=common.DESIGN_INPUTS))
+                                                 initial_depends_on=design_inputs))
     for k in range(4):
         variables.append(md.calculated_parameter(
             f"q{k}", None, f"coefficient of s^{k} in |Q(s)| = s^4 + q3 s^3 + q2 s^2 + q1 s + q0 (Eq. IV.1.11)",
@@ -115,11 +123,17 @@ class PolePlacementController(fmi.CosimSlave):
         for name in ("input_extrapolation_order", "u_path_extrapolation_order"):
             if p[name] not in (0, 1, 2):
                 problems.append(f"{name} must be 0, 1 or 2, got {p[name]!r}")
+        if p["design_order"] not in (4, 6):
+            problems.append(f"design_order must be 6 or 4, got {p['design_order']!r}")
         poles, observer, params = common.design_arguments(p, problems)
         if problems:
             raise fmi.FmuError(problems)
-        design = manipulator_design(p["theta2_eq"], poles=poles, observer_poles=observer, params=params,
-                                    kv=p["kv"])
+        if p["design_order"] == 4:  # the real poles p3, p6 at infinity
+            design = fourth_order_design(p["theta2_eq"], poles=[poles[k] for k in (0, 1, 3, 4)],
+                                         observer_poles=observer, params=params, kv=p["kv"])
+        else:
+            design = manipulator_design(p["theta2_eq"], poles=poles, observer_poles=observer, params=params,
+                                        kv=p["kv"])
         Ac, Bc, Cc, Dc = (np.asarray(m, dtype=float) for m in design.compensator.state_space())
         if Ac.shape != (4, 4) or Bc.shape != (4, 4) or Cc.shape != (2, 4) or Dc.shape != (2, 4):
             raise fmi.FmuError(f"the design's realisation has shapes {Ac.shape}, {Bc.shape}, {Cc.shape}, "

@@ -19,6 +19,7 @@ MODULES = [
     "controller_fmu.errors",
     "controller_fmu.input_history",
     "controller_fmu.step_map_cache",
+    "controller_fmu.reduced_order",
     "plant_fmu.parameters",
     "plant_fmu.dynamics",
     "plant_fmu.linearization",
@@ -34,10 +35,12 @@ MODULES = [
     "cosim.analysis.reference",
     "cosim.analysis.linear_loop",
     "cosim.analysis.sampled_loop",
+    "cosim.analysis.model_reduction",
     "cosim.thesis.printed",
     "cosim.thesis.signals",
     "cosim.thesis.metrics",
     "cosim.thesis.sweep",
+    "cosim.thesis.conclusions",
 ]
 
 

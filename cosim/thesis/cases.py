@@ -88,6 +88,13 @@ class Case:
     controller: str = "continuous"  # or "digital": DigitalPolePlacementController at sample_period
     sample_period: Optional[float] = None
     design_method: str = "delta"
+    #: Holding torque of the steppers [N.m] at the joint (the end of their linear range, Table II.1's
+    #: tau_max), None for the laboratory's 4.3 N.m. A stepper of the same step angle: its stiffness
+    #: ktau scales with it, in the plant and in the design.
+    tau_max: Optional[float] = None
+    #: PolePlacementController's design_order: 6 (Ch. IV's design) or 4 (designed on the arm without its
+    #: fast elastic mode, controller_fmu.reduced_order; the real poles of ``poles`` are not used).
+    design_order: int = 6
 
     def command(self):
         theta0 = tuple(math.radians(a) for a in self.theta0_deg)

@@ -217,6 +217,7 @@ def closed_loop_description(
     plant_start_values=None,
     sample_period=None,
     design_method=None,
+    controller_parameters=None,
 ):
     """The plant-controller loop of Figure IV.1 as a :class:`SystemDescription`.
 
@@ -236,6 +237,9 @@ def closed_loop_description(
         Digital controller: T [s] (default: the FMU's, 1 ms).
     design_method : {"delta", "zoh", "tustin"}, optional
         Digital controller: the design (default the FMU's, delta).
+    plant_start_values, controller_parameters : dict, optional
+        More start values of the plant's and the controller's parameters (the arm constants
+        ``ktau``, ``tau_max``, the controller's ``design_order``, ...), applied last.
 
     Raises
     ------
@@ -276,6 +280,7 @@ def closed_loop_description(
             controller_values["sample_period"] = float(sample_period)
         if design_method is not None:
             controller_values["design_method"] = DESIGN_METHODS.index(design_method)
+    controller_values.update(controller_parameters or {})
     return SystemDescription(
         components=(
             Component("plant", Path(plant_fmu), plant_values),
@@ -301,8 +306,10 @@ def simulate_case(case, fmu_dir, writer=None):
     """Co-simulate one :class:`cosim.thesis.cases.Case` with the FMUs in ``fmu_dir``.
 
     The plant is PlanarArm (``case.plant == "nonlinear"``) or PlanarArmLinear with the case's
-    ``payload``; the controller PolePlacementController with the default coupling (start of each
-    transient refined), or DigitalPolePlacementController at the case's sample period with held inputs.
+    ``payload`` (and, with ``case.tau_max``, steppers of that torque and a proportional stiffness, the
+    controller designed for them); the controller PolePlacementController with the default coupling
+    (start of each transient refined; ``case.design_order`` its design_order), or
+    DigitalPolePlacementController at the case's sample period with held inputs.
 
     Returns
     -------
@@ -320,11 +327,22 @@ def simulate_case(case, fmu_dir, writer=None):
     plant_values = {"torque_model": case.torque_model} if case.plant == "nonlinear" else {}
     if case.payload:
         plant_values["payload"] = case.payload
+    controller_values = {}
+    if case.tau_max is not None:  # another stepper of the same step angle: ktau scales with its torque
+        stiffness = TABLE_II_1.ktau * case.tau_max / TABLE_II_1.tau_max
+        plant_values.update(tau_max=float(case.tau_max), ktau=stiffness)
+        controller_values["ktau"] = stiffness  # the design recomputed for it
+    if case.design_order != 6:
+        if case.controller == "digital" or case.design_order != 4:
+            raise InputError(f"design_order must be 6, or 4 with the continuous controller; got {case.design_order!r} "
+                             f"with the {case.controller} controller")
+        controller_values["design_order"] = int(case.design_order)
     if case.controller == "digital":
         controller = fmu_dir / "DigitalPolePlacementController.fmu"
         system = closed_loop_description(
             plant, controller, theta0, poles=case.poles,
             sample_period=case.sample_period, design_method=case.design_method, plant_start_values=plant_values,
+            controller_parameters=controller_values,
         )
         # no sample period given: the FMU's own default
         comm_step = case.comm_step or case.sample_period or sample_period_of(controller)
@@ -333,6 +351,7 @@ def simulate_case(case, fmu_dir, writer=None):
         system = closed_loop_description(
             plant, fmu_dir / "PolePlacementController.fmu", theta0, poles=case.poles,
             setting=coupling_setting(case.extrapolation, True), plant_start_values=plant_values,
+            controller_parameters=controller_values,
         )
         comm_step = case.comm_step or DEFAULT_COMM_STEP
         initial_step = min(1e-5, comm_step) if case.refine else None

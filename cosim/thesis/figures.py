@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 __all__ = ["four_panel_figure", "trajectory_figure", "coupling_error_figure", "digital_error_figure", "map_figure",
-           "payload_figure"]
+           "payload_figure", "reduced_order_figure", "slip_margin_figure"]
 
 
 def _pyplot():
@@ -174,4 +174,68 @@ def payload_figure(rows, path, field, label):
     axis.set_ylabel(label)
     axis.grid(True, alpha=0.3)
     axis.legend(fontsize=8)
+    return _save(plt, figure, path)
+
+
+def reduced_order_figure(panels, path):
+    """The 10 deg step of the sixth-order loop, its fourth-order approximation and the nonlinear arm.
+
+    Parameters
+    ----------
+    panels : list of dict
+        One per pair of real poles: ``title``; ``time`` [s]; ``sixth``, ``fourth``, ``nonlinear``
+        arrays of shape (N, 2) of joint-angle changes [rad] (``nonlinear`` may be None).
+    path : path-like
+        The PNG to write: the responses; the sixth-order loop minus the fourth-order model (the
+        linear arm); the nonlinear arm minus the fourth-order model -- all in deg.
+    """
+    plt = _pyplot()
+    figure, axes = plt.subplots(3, len(panels), figsize=(4.6 * len(panels), 9.5), constrained_layout=True,
+                                squeeze=False)
+    for column, panel in enumerate(panels):
+        top, middle, bottom = axes[0, column], axes[1, column], axes[2, column]
+        for joint, color in ((0, "C0"), (1, "C1")):
+            top.plot(panel["time"], np.degrees(panel["sixth"][:, joint]), color=color, label=f"theta{joint + 1}, 6th order")
+            top.plot(panel["time"], np.degrees(panel["fourth"][:, joint]), color=color, linestyle="--",
+                     label=f"theta{joint + 1}, 4th order")
+            middle.plot(panel["time"], np.degrees(panel["sixth"][:, joint] - panel["fourth"][:, joint]), color=color,
+                        label=f"theta{joint + 1}")
+            if panel["nonlinear"] is not None:
+                bottom.plot(panel["time"], np.degrees(panel["nonlinear"][:, joint] - panel["fourth"][:, joint]),
+                            color=color, label=f"theta{joint + 1}")
+        top.set_title(f"{panel['title']}: 10 deg step")
+        top.set_ylabel("joint angle change [deg]")
+        middle.set_title("linear arm: 6th-order loop - 4th-order model")
+        middle.set_ylabel("deviation [deg]")
+        bottom.set_title("nonlinear arm (co-simulation) - 4th-order model")
+        bottom.set_ylabel("deviation [deg]")
+        bottom.set_xlabel("time [s]")
+        for axis in (top, middle, bottom):
+            axis.legend(loc="best", fontsize=7)
+    return _save(plt, figure, path)
+
+
+def slip_margin_figure(curves, path, limit_deg=45.0):
+    """The largest stepper torque angle against the ramp duration, one line per Table V.8 row.
+
+    Parameters
+    ----------
+    curves : list of (str, sequence of float, sequence of float)
+        Label, ramp durations [s] (0: the step) and the largest torque angle [deg(el)] of each run.
+    path : path-like
+    limit_deg : float
+        The end of the linear range (Fig. II.2) [deg(el)], drawn as a line.
+    """
+    plt = _pyplot()
+    figure, axis = plt.subplots(figsize=(8.5, 5.5), constrained_layout=True)
+    for label, durations, angles in curves:
+        order = np.argsort(durations)
+        axis.plot(np.asarray(durations)[order], np.asarray(angles)[order], marker="o", markersize=3, linewidth=1.0,
+                  label=label)
+    axis.axhline(limit_deg, color="r", linestyle="--", linewidth=1.0, label=f"slip limit {limit_deg:g} deg(el)")
+    axis.set_yscale("log")
+    axis.set_xlabel("ramp duration to the same step [s] (0: the step)")
+    axis.set_ylabel("largest stepper torque angle [deg(el)]")
+    axis.set_title("Slip margin against the ramp duration (rows of Table V.8 that slip)")
+    axis.legend(loc="upper right", fontsize=7, ncol=2)
     return _save(plt, figure, path)

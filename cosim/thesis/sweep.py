@@ -145,6 +145,11 @@ class SweepCase:
     """One point of a sweep. Angles in deg, payload in kg, times in s (the command line's units).
 
     ``poles`` is a tuple of six complex poles (s-plane), ``controller`` "continuous" or "digital".
+    ``ramp`` > 0 reaches the step by a ramp of that duration [s] (Fig. V.15) instead of at once;
+    ``tau_max`` [N.m] is the holding torque of another stepper of the same step angle (stiffness
+    proportional, design recomputed; None: Table II.1's); ``design_order`` 4 is the compensator
+    designed on the fourth-order model (:mod:`controller_fmu.reduced_order`); ``linear`` False runs
+    the nonlinear arm only (no ``lin_po``, ``lin_st``, ``max_err``: a search for slip needs no more).
     """
 
     theta1: float
@@ -156,6 +161,10 @@ class SweepCase:
     comm_step: Optional[float] = None
     controller: str = "continuous"
     sample_period: Optional[float] = None
+    ramp: float = 0.0
+    tau_max: Optional[float] = None
+    design_order: int = 6
+    linear: bool = True
 
     def key(self):
         """A name for the case's result file, the same for the same case in any sweep."""
@@ -163,12 +172,16 @@ class SweepCase:
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def thesis_cases(self, stop_time=STOP_TIME):
-        """The linear and the nonlinear :class:`~cosim.thesis.cases.Case` of this point."""
-        common = dict(theta0_deg=(self.theta1, self.theta2), kind="step", delta_deg=(self.step1, self.step2),
+        """The linear (unless ``linear`` is False) and the nonlinear :class:`~cosim.thesis.cases.Case` of this point."""
+        common = dict(theta0_deg=(self.theta1, self.theta2), kind="ramp" if self.ramp > 0 else "step",
+                      delta_deg=(self.step1, self.step2), duration=self.ramp,
                       stop_time=stop_time, poles=tuple(self.poles), comm_step=self.comm_step, reference=False,
-                      payload=self.payload, controller=self.controller, sample_period=self.sample_period)
-        return (Case(f"sweep_{self.key()}_linear", plant="linear", **common),
-                Case(f"sweep_{self.key()}_nonlinear", plant="nonlinear", **common))
+                      payload=self.payload, controller=self.controller, sample_period=self.sample_period,
+                      tau_max=self.tau_max, design_order=self.design_order)
+        nonlinear = Case(f"sweep_{self.key()}_nonlinear", plant="nonlinear", **common)
+        if not self.linear:
+            return (nonlinear,)
+        return (Case(f"sweep_{self.key()}_linear", plant="linear", **common), nonlinear)
 
 
 def sweep_cases(theta1=(0.0,), theta2=(0.0,), step1=(10.0,), step2=None, payload=(0.0,), poles=(THESIS_POLES,),
@@ -257,7 +270,8 @@ def _valid_payload(mass):
 
 
 def sweep_row(case, fmu_dir, stop_time=STOP_TIME):
-    """Co-simulate a case's linear and nonlinear loops and measure them as Table V.8 does.
+    """Co-simulate a case's linear and nonlinear loops and measure them as Table V.8 does (the linear
+    columns NaN for a case with ``linear`` False).
 
     Returns
     -------
@@ -272,10 +286,12 @@ def sweep_row(case, fmu_dir, stop_time=STOP_TIME):
             runs[thesis_case.plant] = simulate_case(thesis_case, fmu_dir)
         except (CoSimulationError, InputError) as error:  # diverged, or an FMU refused its inputs
             return _failed_row(case, f"{thesis_case.plant} arm: {str(error).splitlines()[0]}")
-    linear, nonlinear = runs["linear"], runs["nonlinear"]
+    nonlinear = runs["nonlinear"]
     start = (math.radians(case.theta1), math.radians(case.theta2))
     target = (start[0] + math.radians(case.step1), start[1] + math.radians(case.step2))
-    row.update(table_v8_record(linear, nonlinear, start, target))
+    row.update(table_v8_record(runs.get("linear", nonlinear), nonlinear, start, target))
+    if "linear" not in runs:  # the nonlinear arm only: nothing to compare it with
+        row.update(lin_po=math.nan, lin_st=math.nan, max_err=math.nan)
     final = math.degrees(max(abs(nonlinear["theta1"][-1] - target[0]), abs(nonlinear["theta2"][-1] - target[1])))
     stable = final <= SETTLE_LIMIT_DEG
     row["stable"] = "Y" if stable else "N"
@@ -293,7 +309,8 @@ def _failed_row(case, reason):
 def _columns(cases, swept):
     equal_steps = all(c.step1 == c.step2 for c in cases)
     columns = ["theta10", "theta20"] + (["dv"] if equal_steps else ["dv1", "dv2"])
-    columns += [name for name in ("payload", "poles", "comm_step", "controller", "sample_period") if name in swept]
+    columns += [name for name in ("payload", "poles", "comm_step", "controller", "sample_period", "ramp", "tau_max",
+                                  "design_order") if name in swept]
     return columns + list(RESULT_COLUMNS)
 
 
