@@ -494,6 +494,10 @@ def _command_payload(arguments):
 
 
 def _command_conclusions(arguments):
+    if arguments.workers is not None and arguments.workers < 1:
+        raise CommandLineError(f"--workers must be a whole number >= 1; got {arguments.workers}")
+    if not arguments.stop_time > 0:
+        raise CommandLineError(f"--stop-time must be > 0 s; got {arguments.stop_time}")
     out = Path(arguments.out)
     fmus = _fmus(arguments.fmu_dir or out / "fmus")
     rows, pairs = (QUICK_ROWS, QUICK_POLE_PAIRS) if arguments.quick else (TABLE_V8_CASES, REAL_POLE_PAIRS)

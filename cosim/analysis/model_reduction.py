@@ -8,12 +8,16 @@ the four compensator modes (the roots of |Q(s)|) are not excited -- the decouple
 ``theta = diag(c1/w1(s), c2/w2(s)) v`` (Eq. IV.1.4), of order six -- so :func:`minimal_loop`
 removes them first (python-control's ``minreal``).
 
-Why the Hankel singular values are taken of the minimal loop: in exact arithmetic a non-minimal
-realisation has the minimal one's values plus zeros, but its Gramians are singular, and computed
-in floating point the four zero values come out as roundoff of either sign, mixed into the
-spectrum of ``Wc Wo``: ``control.hsvd`` of the ten-state loop at theta20 = 0 returns complex
-"singular values" (for the thesis' -900/-800 poles, 5.4e-4 +- 4.2e-4j where the minimal loop has
-7.6e-6 and 6.2e-6). So ``hsv_5``, ``hsv_6`` are those of the minimal sixth-order realisation.
+Why the Hankel singular values are taken of the minimal loop, and how. In exact arithmetic a
+non-minimal realisation has the minimal one's values plus zeros; in floating point its singular
+Gramians spoil the small ones: at theta20 = 0 with the real poles at -9000/-8000 SLICOT's
+square-root method gives hsv_5 = 9.8e-6 for the ten-state loop where the minimal loop has 7.8e-8,
+and ``control.hsvd`` (which takes the eigenvalues of the product of the two Gramians) returns
+complex values for it. On the minimal loop ``control.hsvd`` is still only as good as that product:
+its smallest values carry an error of about eps * hsv_1^2 / hsv_i, 2e-3 relative for hsv_6 at
+-9000/-8000 (tests/cosim/analysis/test_model_reduction.py measures it). So
+:func:`hankel_singular_values` uses the square-root method (SLICOT's AB09AD, through slycot: the
+routine behind ``control.balred``), which agrees with an independent modal computation to 1e-9.
 
 The fourth-order approximation is balanced residualisation (python-control's ``balred`` with
 ``method="matchdc"``, singular perturbation of the balanced realisation), not balanced truncation:
@@ -21,8 +25,8 @@ a position servo is judged by where it stops, and residualisation keeps the DC g
 the identity: no steady-state error), where truncation leaves one bounded only by 2 (hsv_5 + hsv_6)
 (0.1 % of the step with the real poles at -90/-80). Both keep every transient within that bound.
 
-python-control (and its Gramians, balancing and ``minreal``: SLICOT through ``slycot``) is imported
-where it is used, as in :mod:`cosim.analysis.linear_loop`.
+python-control and slycot (SLICOT: ``minreal``, ``balred`` and the singular values) are imported
+where they are used, as in :mod:`cosim.analysis.linear_loop`.
 """
 import numpy as np
 import scipy.linalg
@@ -98,12 +102,15 @@ def minimal_loop(system, order=None):
 
 
 def hankel_singular_values(system):
-    """The Hankel singular values of a stable, minimal system, largest first (``control.hsvd``).
+    """The Hankel singular values of a stable, minimal system, largest first.
+
+    SLICOT's square-root method (AB09AD, balancing from the Cholesky factors of the Gramians), not
+    ``control.hsvd``'s product of Gramians, whose small values lose accuracy (module docstring).
 
     Parameters
     ----------
     system : control.StateSpace
-        Minimal (:func:`minimal_loop`; module docstring: a non-minimal one gives roundoff).
+        Continuous, stable and minimal (:func:`minimal_loop`).
 
     Returns
     -------
@@ -112,7 +119,7 @@ def hankel_singular_values(system):
     Raises
     ------
     InputError
-        If the computed values are not real and positive (a non-minimal or unstable system).
+        If the system is not stable.
 
     Examples
     --------
@@ -120,13 +127,14 @@ def hankel_singular_values(system):
     >>> hankel_singular_values(control.ss([[-2.0]], [[1.0]], [[1.0]], [[0.0]])).tolist()   # 1/(2 * 2)
     [0.25]
     """
-    import control
+    from slycot import ab09ad
 
-    values = np.asarray(control.hsvd(system))
-    if np.any(np.abs(values.imag) > 1e-9 * np.max(np.abs(values))) or np.any(values.real <= 0):
-        raise InputError(f"the Hankel singular values are not real and positive ({values.tolist()}): "
-                         "give a stable, minimal realisation")
-    return np.sort(values.real)[::-1]
+    A, B, C = (np.asarray(x, dtype=float) for x in (system.A, system.B, system.C))
+    if np.any(np.linalg.eigvals(A).real >= 0):
+        raise InputError("the Hankel singular values need a stable system; a pole has Re(s) >= 0")
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    values = ab09ad("C", "B", "N", n, m, p, A, B, C, nr=n, tol=0.0)[-1]
+    return np.sort(np.asarray(values, dtype=float))[::-1]
 
 
 def reduce_loop(system, order, method="matchdc"):
@@ -164,8 +172,9 @@ def reduce_loop(system, order, method="matchdc"):
 def step_response(system, times, amplitude):
     """The exact response of a stable LTI system to a step of its inputs at t = 0, at given times.
 
-    ``y(t) = C A^-1 (e^(At) - I) B a + D a`` (zero initial state), the matrix exponential taken
-    at every time: the times need not be evenly spaced (a co-simulation's record is not).
+    ``y(t) = C x(t) + D a`` with ``x(t_(k+1)) = Phi x(t_k) + A^-1 (Phi - I) B a``, ``Phi = e^(A (t_(k+1) -
+    t_k))`` (zero initial state), one matrix exponential per distinct interval: the times need not be
+    evenly spaced (a co-simulation's record is not), only increasing.
 
     Parameters
     ----------
@@ -190,10 +199,19 @@ def step_response(system, times, amplitude):
     A, B, C, D = (np.asarray(x, dtype=float) for x in (system.A, system.B, system.C, system.D))
     times = np.asarray(times, dtype=float)
     amplitude = np.asarray(amplitude, dtype=float).reshape(-1)
-    if times.ndim != 1 or np.any(~np.isfinite(times)) or np.any(times < 0):
-        raise InputError("times must be a list of finite times >= 0 [s]")
+    if times.ndim != 1 or np.any(~np.isfinite(times)) or np.any(times < 0) or np.any(np.diff(times) < 0):
+        raise InputError("times must be increasing finite times >= 0 [s]")
     if amplitude.size != B.shape[1]:
         raise InputError(f"amplitude must have one value per input ({B.shape[1]}); got {amplitude.size}")
-    static = np.linalg.solve(A, B @ amplitude)  # A^-1 B a
-    states = np.array([scipy.linalg.expm(A * t) @ static - static for t in times])
-    return states @ C.T + D @ amplitude
+    static = np.linalg.solve(A, B @ amplitude)  # A^-1 B a: x(t) = (e^(At) - I) A^-1 B a
+    maps = {}
+    state = scipy.linalg.expm(A * times[0]) @ static - static if times.size else static
+    states = []
+    for k, t in enumerate(times):
+        if k:
+            interval = float(f"{t - times[k - 1]:.12g}")
+            if interval not in maps:
+                maps[interval] = scipy.linalg.expm(A * interval)
+            state = maps[interval] @ (state + static) - static
+        states.append(state)
+    return np.array(states).reshape(times.size, -1) @ C.T + D @ amplitude

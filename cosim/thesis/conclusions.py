@@ -55,7 +55,7 @@ from .figures import reduced_order_figure, slip_margin_figure
 from .printed import printed_figures, printed_table_v8
 from .reproduce import run_case
 from .signals import THESIS_RAMP_TIME
-from .sweep import SweepCase, run_sweep
+from .sweep import SETTLE_LIMIT_DEG, SweepCase, run_sweep
 
 __all__ = [
     "REAL_POLE_PAIRS",
@@ -72,7 +72,9 @@ __all__ = [
     "reduced_order_rows",
     "fourth_order_design_study",
     "slip_remedy_rows",
+    "report_constants",
     "report_text",
+    "elbow_range",
     "conclusions",
 ]
 
@@ -87,11 +89,16 @@ QUICK_POLE_PAIRS = ((-90.0, -80.0),)
 #: slowest designed pole, -3 1/s, has decayed to e^-18 by then).
 REDUCED_STEP_DEG = 10.0
 REDUCED_STOP_TIME = 6.0
+#: Question 1's communication step where the default is too close to the coupling's stability limit: this
+#: fraction of the limit (cosim.analysis.coupling).
+COMM_STEP_FRACTION = 0.4
 #: The fourth-order approximation: balanced residualisation (cosim.analysis.model_reduction).
 REDUCTION_METHOD = "matchdc"
 #: The fourth-order model is "as good as the sixth-order one" on the real arm when its error is at most
 #: this fraction of the nonlinear arm's departure from it.
 ADEQUATE = 0.1
+#: A pair of poles with a damping ratio below this "rings" (the report's wording).
+RINGING = 0.05
 #: Bisection: stop when the bracket is within this fraction of its upper end.
 TOLERANCE = 0.01
 #: First bracket around a prediction: prediction * (1 -+ SPREAD); widened by GROWTH while it does not
@@ -274,7 +281,7 @@ def run_searches(searches, make_case, run):
 
 
 def _comm_step(design):
-    """The default coupling's step, or 0.4 of the predicted stability limit where that is smaller.
+    """The default coupling's step, or COMM_STEP_FRACTION of the predicted stability limit where that is smaller.
 
     The limit scales as 1/|fastest pole| (cosim.analysis.coupling): 5.8 ms for (-90, -80), 0.60 ms
     for the thesis' (-900, -800), 61 us for (-9000, -8000).
@@ -283,7 +290,7 @@ def _comm_step(design):
                             coupling_setting(2, True))
     if DEFAULT_COMM_STEP < STABILITY_MARGIN * limit:
         return DEFAULT_COMM_STEP, limit
-    return float(f"{0.4 * limit:.1g}"), limit
+    return float(f"{COMM_STEP_FRACTION * limit:.1g}"), limit
 
 
 def _pole_set(real_poles):
@@ -389,21 +396,41 @@ def fourth_order_design_study(theta2_values):
 
 
 def slip_remedy_rows(rows, base, torque_results, ramp_results):
-    """``slip_remedies.csv``'s rows (SI; ``inf`` where the row cannot be saved) and the report's details."""
+    """``slip_remedies.csv``'s rows (SI; ``inf`` where the row cannot be saved) and the report's details.
+
+    Parameters
+    ----------
+    rows : sequence of (theta10, theta20, dv) [deg]
+    base : dict
+        The sweep row of each printed case (the laboratory's stepper, the step).
+    torque_results, ramp_results : dict
+        :func:`threshold_search` results by row (no ramp search for a row whose step does not slip).
+
+    Returns
+    -------
+    list of dict
+        SLIP_REMEDY_COLUMNS, and ``torque``, ``ramp`` (the searches), ``peak_torque`` [N.m] and
+        ``peak_angle`` [deg(el)] of the printed run, ``travel`` (dv plus its overshoot [deg]), and
+        ``range``, ``answer_range`` (:func:`elbow_range` with the laboratory's stepper and with the
+        torque the search ended at).
+    """
     table = []
     for theta1, theta2, dv in rows:
         key = (theta1, theta2, dv)
         torque, ramp = torque_results[key], ramp_results.get(key)
-        slips = base[key]["slip"]
         tau_needed = torque["answer"] if torque["outcome"] == SAVED else NOT_SAVED
         if ramp is None:  # the step does not slip
             ramp_needed = 0.0
         else:
             ramp_needed = ramp["answer"] if ramp["outcome"] == SAVED else NOT_SAVED
-        table.append({"theta10": float(theta1), "theta20": float(theta2), "dv": float(dv), "slip": slips,
-                      "tau_max_needed": tau_needed, "ramp_needed": ramp_needed,
-                      "torque": torque, "ramp": ramp, "peak_torque": float(base[key]["max_tau"]),
-                      "peak_angle": float(base[key]["max_dtheta_e"])})
+        table.append({
+            "theta10": float(theta1), "theta20": float(theta2), "dv": float(dv), "slip": base[key]["slip"],
+            "tau_max_needed": tau_needed, "ramp_needed": ramp_needed, "torque": torque, "ramp": ramp,
+            "peak_torque": float(base[key]["max_tau"]), "peak_angle": float(base[key]["max_dtheta_e"]),
+            "travel": float(dv) + float(base[key]["nl_po"]),
+            "range": elbow_range(theta2, TABLE_II_1.tau_max, dv),
+            "answer_range": elbow_range(theta2, torque["answer"], dv) if torque["answer"] is not None else None,
+        })
     return table
 
 
@@ -439,29 +466,68 @@ def elbow_range(theta2, tau_max, direction=1.0, resolution=1.0, span=180.0):
 
 
 def _g(value, digits=3):
-    """A number as the report prints it (also used to check the report against its tables)."""
+    """A number as the report prints it, in tables and text alike (``inf``: never; ``-``: none)."""
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"
     if isinstance(value, float) and math.isinf(value):
-        return "not saved"
+        return "inf"
     return f"{value:.{digits}g}"
 
 
-def _span(values, digits=3):
+def _number(value):
+    """A sweep row's field (a number, or "inf"/"nan" read back from JSON) as a float."""
+    return float(value)
+
+
+def _span(values):
+    """``a to b`` (or ``a``) of already printed numbers, smallest to largest."""
     values = sorted(values)
     if not values:
         return "-"
-    if _g(values[0], digits) == _g(values[-1], digits):
-        return _g(values[0], digits)
-    return f"{_g(values[0], digits)} to {_g(values[-1], digits)}"
+    return _g(values[0]) if _g(values[0]) == _g(values[-1]) else f"{_g(values[0])} to {_g(values[-1])}"
 
 
-def _rows_text(keys):
-    return ", ".join(f"{t2:g}/{dv:g}" for _, t2, dv in keys) or "none"
+def _row_name(row):
+    return f"{row['theta20']:g}/{row['dv']:g}"
+
+
+def _names(rows):
+    return ", ".join(_row_name(row) for row in rows) or "none"
+
+
+def _table(header, rows):
+    return ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"] + [
+        "| " + " | ".join(cells) + " |" for cells in rows]
+
+
+def _pair_name(row):
+    return f"({row['real_pole_1']:g}, {row['real_pole_2']:g})"
+
+
+def _shape_text(mode):
+    return f"1 : {_g(mode['shape'], 2)}" if mode["link"] == 1 else f"{_g(mode['shape'], 2)} : 1"
+
+
+def _range_text(offset):
+    return "none within 180" if offset is None else f"{offset:g}"
+
+
+def report_constants(facts):
+    """The numbers the report's text may state without a table: the study's settings and the thesis'."""
+    return {_g(value) for value in (
+        REDUCED_STEP_DEG, REDUCED_STOP_TIME, facts["stop_time"], math.degrees(SLIP_ANGLE), 100 * TOLERANCE,
+        TORQUE_LIMIT, RAMP_LIMIT, ADEQUATE, TABLE_II_1.tau_max, SETTLE_LIMIT_DEG, THESIS_RAMP_TIME, 180.0,
+        COMM_STEP_FRACTION, 4, 6,  # the model orders
+        facts["cases"], round(facts["elapsed"]),
+    )} | ({_g(facts["ramp_printed"]["angle"])} if facts.get("ramp_printed") else set())
 
 
 def report_text(reduced, design_study, design_rows, remedies, facts):
-    """``conclusions.md``: every sentence and number generated from the tables passed in.
+    """``conclusions.md``: every sentence generated from the tables it shows.
+
+    A number in the text is one printed in a table of the report (the same digits) or one of
+    :func:`report_constants` (the study's settings, the thesis' quoted values), or a count of table
+    rows: the tests hold the report to that.
 
     Parameters
     ----------
@@ -472,244 +538,257 @@ def report_text(reduced, design_study, design_rows, remedies, facts):
     design_rows : dict
         ``{(theta10, theta20, dv): {"sixth": sweep row, "fourth": sweep row}}``.
     remedies : list of dict
-        :func:`slip_remedy_rows`, plus ``range`` and ``answer_range`` (:func:`elbow_range` with the
-        laboratory's stepper and with the torque the search ended at), and ``travel`` (dv plus the
-        printed run's overshoot [deg]).
+        :func:`slip_remedy_rows`.
     facts : dict
         ``stop_time`` [s], ``elapsed`` [s], ``cases`` (co-simulated sweep cases), ``printed`` (Table
-        V.8's slip column ``{key: "Y"/"N"}``), ``ramp_printed`` (the thesis' ramp and its torque angle).
+        V.8's slip column, ``{(theta10, theta20, dv): "Y"/"N"}``), ``ramp_printed`` (``duration`` [s]
+        and ``angle`` [deg(el)] of the thesis' ramp of Fig. V.15, or None).
+
+    Returns
+    -------
+    str
     """
     limit_deg = math.degrees(SLIP_ANGLE)
     lines = ["# Chapter VI's open questions, answered", "",
-             f"Written by `armcosim conclusions` from {facts['cases']} co-simulated cases (sweep/sweep.csv) and the "
-             f"linear analysis below, in {facts['elapsed']:.0f} s. Tables: reduced_order.csv and slip_remedies.csv (SI "
-             "units); every number in this text is computed from them.", ""]
-
-    # ---------------------------------------------------------------- question 1
-    by_pair = {(r["real_pole_1"], r["real_pole_2"]): r for r in reduced}
-    thesis_pair = min(by_pair, key=lambda pair: abs(pair[0] - complex(THESIS_POLES[2]).real))
-    lines += ["## 1. Can the sixth-order system be approximated by a fourth-order one?", "",
-              "> \"as the two real poles of the closed loop system are moved away from the origin of the s plane, "
-              "better responses are obtained. This suggests that the sixth order system can be approximated by a "
-              "fourth order system. However this is still questionable and it is left for further research.\" (Ch. VI)",
-              "", "### The closed loop without its two real poles", "",
-              "**Method.** The linear loop of Figure I.2 at theta20 = 0 from the command v to the angles theta has ten "
-              "states; the four compensator modes (the roots of |Q(s)|) are not excited by v, and its minimal "
-              "realisation (python-control's `minreal`) has six. Its Hankel singular values (`control.hsvd`, "
-              "SLICOT through slycot) are those of that minimal realisation: the ten-state loop's Gramians are "
-              "singular and give complex values in floating point. The fourth-order model is its balanced "
-              "residualisation (`control.balred`, `matchdc`), chosen over balanced truncation because a position "
-              "servo is judged by where it stops: residualisation keeps the DC gain (the identity), truncation "
-              "does not. Its response to a "
-              f"{REDUCED_STEP_DEG:g} deg step of both joints is compared over {REDUCED_STOP_TIME:g} s with the "
-              "sixth-order loop's (exactly, on the linearised arm) and with the co-simulation of PlanarArm.fmu "
-              "(the nonlinear arm) and PolePlacementController.fmu under the same design.", "",
-              "| real poles [1/s] | hsv_4 | hsv_5 | hsv_6 | hsv_5 / hsv_4 | max dev., linear arm [rad] | "
-              "max dev., nonlinear arm [rad] | nonlinear: peak torque [N.m] | slip | communication step [s] |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for r in reduced:
-        lines.append(f"| {r['real_pole_1']:g}, {r['real_pole_2']:g} | {_g(r['hsv'][3])} | {_g(r['hsv_5'])} | "
-                     f"{_g(r['hsv_6'])} | {_g(r['hsv_5'] / r['hsv'][3])} | {_g(r['max_dev_linear'])} | "
-                     f"{_g(r['max_dev_nonlinear'])} | {_g(r['peak_torque'])} | {_slip_text(r['peak_angle'])} | "
-                     f"{_g(r['comm_step'])} |")
-    lines.append("")
-    t = by_pair[thesis_pair]
-    label = {id(r): f"({r['real_pole_1']:g}, {r['real_pole_2']:g})" for r in reduced}
-    ordered = sorted(reduced, key=lambda r: -r["real_pole_1"])  # slowest real poles first
-    linear_trend, nonlinear_trend = [], []
-    for first, second in zip(ordered, ordered[1:]):
-        linear_trend.append(f"from {label[id(first)]} to {label[id(second)]} 1/s "
-                            f"({_g(second['real_pole_1'] / first['real_pole_1'])} times further out) hsv_5 falls "
-                            f"{_g(first['hsv_5'] / second['hsv_5'])}-fold and the deviation "
-                            f"{_g(first['max_dev_linear'] / second['max_dev_linear'])}-fold")
-        change = first["max_dev_nonlinear"] / second["max_dev_nonlinear"]
-        nonlinear_trend.append(f"from {label[id(first)]} to {label[id(second)]} 1/s it "
-                               + (f"falls {_g(change)}-fold" if change >= 1 else f"grows {_g(1 / change)}-fold"))
-    adequate = [r for r in reduced if r["max_dev_linear"] <= ADEQUATE * r["max_dev_nonlinear"]]
-    good = t in adequate
-    slipping = [r for r in reduced if r["peak_angle"] > limit_deg]
-    lines += [f"**Answer.** {'Yes' if good else 'No'}. With the thesis' real poles {label[id(t)]} 1/s the "
-              f"fourth-order model follows the sixth-order loop's {REDUCED_STEP_DEG:g} deg step within "
-              f"{_g(t['max_dev_linear'])} rad ({_g(math.degrees(t['max_dev_linear']))} deg) on the linear arm, and the "
-              f"nonlinear arm within {_g(t['max_dev_nonlinear'])} rad: the model's own error is "
-              f"{_g(t['max_dev_linear'] / t['max_dev_nonlinear'])} of what the nonlinearity adds, so "
-              + ("the two real poles can be ignored." if good else "the real poles cannot be ignored.")
-              + (f" On the linear arm {'; '.join(linear_trend)} (as 1/|p|^2)." if linear_trend else ""), "",
-              f"The fourth-order model's error is at most {ADEQUATE:g} of the nonlinear arm's departure at "
-              f"{', '.join(label[id(r)] for r in adequate) or 'none of the pairs'} 1/s"
-              + "".join(f"; at {label[id(r)]} 1/s it is {_g(r['max_dev_linear'] / r['max_dev_nonlinear'])} of it"
-                        for r in reduced if r not in adequate) + ". "
-              + (f"What changes with the real poles is the nonlinear arm's departure from the linear response: "
-                 f"{'; '.join(nonlinear_trend)}." if nonlinear_trend else "")
-              + (f" The {REDUCED_STEP_DEG:g} deg step slips at {', '.join(label[id(r)] for r in slipping)} 1/s "
-                 f"(torque angle {', '.join(_g(r['peak_angle']) for r in slipping)} deg(el))." if slipping else ""),
-              ""]
-    failed = [r for r in reduced if r["failure"]]
-    for r in failed:
-        lines += [f"The nonlinear run with the real poles at {r['real_pole_1']:g}, {r['real_pole_2']:g} failed: "
-                  f"{r['failure']}", ""]
-    lines += ["![step responses](figures/reduced_order_steps.png)", ""]
-
-    # ---------------------------------------------------------------- question 1, other reading
-    model = design_study["model"]
-    fast, slow = model["fast"], model["slow"]
-    loops = design_study["loops"]
-    stable_loops = [t2 for t2, loop in loops.items() if loop["margin"] < 0]
-    lines += ["### The other reading: a compensator designed on a fourth-order model of the arm", "",
-              f"**Which states.** The arm linearised at theta20 = 0 has two drive integrators (x5, x6: the steppers' "
-              f"field angles, x5' = kv u1) and two elastic modes, the links swinging on the steppers' springs with the "
-              f"drives at rest: a slow one at {_g(slow['frequency'])} rad/s (damping ratio {_g(slow['damping'], 2)}; "
-              f"theta1 : theta2 = {_shape_text(slow)}) and a fast one at {_g(fast['frequency'])} rad/s (damping ratio "
-              f"{_g(fast['damping'], 2)}; theta1 : theta2 = {_shape_text(fast)}, mainly link {fast['link']}). The "
-              "integrators carry the steady state and must stay; the fourth-order model drops the fast elastic pair by modal truncation (the arm's DC gain "
-              "is infinite, so there is nothing to match; residualising would give the model a direct path from "
-              "voltage to angle that the arm does not have). `controller_fmu.place` on it with the four complex "
-              "poles of the thesis (the real ones at infinity) and its four roots of |Q(s)| gives a compensator of "
-              "the structure of Figure IV.1 (four states); PolePlacementController.fmu runs it with "
-              "`design_order = 4`.", "",
-              "On the linearised sixth-order arm the loops are stable at "
-              f"{len(stable_loops)} of the {len(loops)} equilibria of Table V.8; the fast elastic mode is left nearly "
-              "undamped:", "",
-              "| theta20 [deg] | largest real part of the loop's poles [1/s] | least damped pair [rad/s] | "
-              "its damping ratio |", "| --- | --- | --- | --- |"]
-    for t2, loop in loops.items():
-        lines.append(f"| {t2:g} | {_g(loop['margin'])} | {_g(loop['frequency'])} | {_g(loop['damping'], 2)} |")
-    lines += ["", "Co-simulated on PlanarArm.fmu (nonlinear), each row as Table V.8 (15 s; P.O. and max. error in deg, "
-              "S.T. in s; sixth = the thesis' design, fourth = the design on the fourth-order model):", "",
-              "| theta20 | dv | P.O. sixth | P.O. fourth | S.T. sixth | S.T. fourth | max err sixth | max err fourth | "
-              "slip sixth | slip fourth | settled sixth | settled fourth |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for (t1, t2, dv), pair in design_rows.items():
-        s, f = pair["sixth"], pair["fourth"]
-        cells = [_cell(pair[which][name]) for name in ("nl_po", "nl_st", "max_err") for which in ("sixth", "fourth")]
-        lines.append(f"| {t2:g} | {dv:g} | " + " | ".join(cells) + f" | {s['slip']} | {f['slip']} | {s['stable']} | "
-                     f"{f['stable']} |")
-    keys = list(design_rows)
-    fourth_slips = [k for k in keys if design_rows[k]["fourth"]["slip"] == "Y"]
-    sixth_slips = [k for k in keys if design_rows[k]["sixth"]["slip"] == "Y"]
-    unsettled = [k for k in keys if design_rows[k]["fourth"]["stable"] != "Y"]
-    both = [k for k in keys if design_rows[k]["fourth"]["stable"] == "Y" and design_rows[k]["sixth"]["stable"] == "Y"
-            and math.isfinite(float(design_rows[k]["fourth"]["nl_st"]))
-            and math.isfinite(float(design_rows[k]["sixth"]["nl_st"]))]
-    settling = [float(design_rows[k]["fourth"]["nl_st"]) / float(design_rows[k]["sixth"]["nl_st"]) for k in both]
-    errors = [float(design_rows[k]["fourth"]["max_err"]) / float(design_rows[k]["sixth"]["max_err"]) for k in both]
-    works = not unsettled and len(fourth_slips) <= len(sixth_slips) and len(stable_loops) == len(loops)
-    lines += ["", f"**Answer.** {'It works' if works else 'It does not work'} on the real arm: the compensator "
-              f"designed on the fourth-order model slips in {len(fourth_slips)} of the {len(keys)} rows (the thesis' "
-              f"design: {len(sixth_slips)}) and fails to settle within 1 deg in {len(unsettled)} "
-              f"({_rows_text(unsettled)}, theta20/dv in deg)"
-              + (f"; where both settle it takes {_span(settling)} times as long and its linear/nonlinear error is "
-                 f"{_span(errors)} times the thesis' design's." if both else "."), ""]
-
-    # ---------------------------------------------------------------- question 2
-    slipping = [r for r in remedies if r["slip"] == "Y"]
-    printed = facts["printed"]
-    agree = [r for r in remedies if printed.get((int(r["theta10"]), int(r["theta20"]), int(r["dv"]))) == r["slip"]]
-    lines += ["## 2. How much torque, how long a ramp?", "",
-              "> \"To compensate for the slippage of the stepper motor the following are recommended: 1- Use a stepper "
-              "motor which is capable of producing higher torque. 2- Apply ramp inputs instead of step inputs.\" (Ch. VI)",
-              "", f"**Method.** Every row of Table V.8, co-simulated as there ({facts['stop_time']:g} s, the nonlinear arm "
-              f"PlanarArm.fmu); a row slips when a stepper's torque angle exceeds {limit_deg:g} deg(el) (the end of its "
-              "linear range, Fig. II.2). A run is *saved* when it does not slip and ends within 1 deg of its command. "
-              "A stronger stepper of the same step angle has a stiffness ktau proportional to its holding torque "
-              "tau_max (the torque angle is tied to the rotor's lag by the step angle), and the compensator is "
-              "designed anew for it (PolePlacementController's ktau). Each answer is a bisection to "
-              f"{TOLERANCE:.0%} on the sweep engine, the first bracket around a prediction (for the torque: the "
-              "peak torque of the printed run; for the ramp: the torque angle taken as inversely proportional to "
-              f"the ramp duration, from a first ramp at the rate of the thesis' Fig. V.15); brackets up to "
-              f"{TORQUE_LIMIT:g} N.m and {RAMP_LIMIT:g} s. `not saved` (inf in the CSV): no value in the bracket "
-              "saves the row.", "",
-              f"Our slip column agrees with the printed one in {len(agree)} of {len(remedies)} rows.", "",
-              "| theta10 | theta20 | dv | slip (printed) | slip | peak torque of the step [N.m] | "
-              "largest torque angle [deg(el)] | tau_max needed [N.m] | x the laboratory's | ramp needed [s] |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for r in remedies:
-        key = (int(r["theta10"]), int(r["theta20"]), int(r["dv"]))
-        ratio = r["tau_max_needed"] / TABLE_II_1.tau_max
-        lines.append(f"| {r['theta10']:g} | {r['theta20']:g} | {r['dv']:g} | {printed.get(key, '-')} | {r['slip']} | "
-                     f"{_g(r['peak_torque'])} | {_g(r['peak_angle'])} | {_g(r['tau_max_needed'])} | "
-                     f"{_g(ratio) if math.isfinite(ratio) else '-'} | {_g(r['ramp_needed'])} |")
-    saved_torque = [r for r in slipping if math.isfinite(r["tau_max_needed"])]
-    lost_torque = [r for r in slipping if not math.isfinite(r["tau_max_needed"])]
-    saved_ramp = [r for r in slipping if math.isfinite(r["ramp_needed"])]
-    lost_ramp = [r for r in slipping if not math.isfinite(r["ramp_needed"])]
-    key_of = lambda r: (r["theta10"], r["theta20"], r["dv"])  # noqa: E731 - a one-line accessor
-    prediction = [r["tau_max_needed"] / r["peak_torque"] - 1.0 for r in remedies if math.isfinite(r["tau_max_needed"])]
-    lines += ["", f"**Answer, torque.** A stronger stepper saves {len(saved_torque)} of the {len(slipping)} rows "
-              "that slip"
-              + (f", with {_span([r['tau_max_needed'] for r in saved_torque])} N.m at the joint "
-                 f"({_span([r['tau_max_needed'] / TABLE_II_1.tau_max for r in saved_torque])} times the "
-                 f"laboratory's {TABLE_II_1.tau_max:g} N.m)" if saved_torque else "")
-              + (f". In every row where a torque was found (slipping or not) it is the peak torque of the printed step "
-                 f"to within {_g(100 * max(abs(p) for p in prediction), 2)} % (the bisection's {TOLERANCE:.0%} "
-                 "included), as the linear theory says: the design recomputed for the stiffer stepper keeps theta(t), "
-                 "and so the torque the links need, as it was; only the stepper's lag behind it shrinks"
-                 if prediction else "")
-              + "."]
-    if lost_torque:
-        lines.append(
-            f"It cannot save {len(lost_torque)} ({_rows_text([key_of(r) for r in lost_torque])}, theta20/dv in deg): "
-            + "; ".join(_lost_torque_text(r) for r in lost_torque) + ".")
-        shrinks = all(r["answer_range"] is not None and (r["range"] is None or r["answer_range"] < r["range"])
-                      for r in lost_torque)
-        lines.append(
-            ("Why: the design recomputed for a stiffer stepper tolerates less travel of the elbow away from the angle "
-             "it was made for. " if shrinks else "")
-            + "Linearised at the elbow angles the step passes through, the loop designed for the stepper the search "
-            "ended at goes unstable "
-            + "; ".join(f"at {r['theta20']:g}/{r['dv']:g} {_range_text(r['answer_range'])} "
-                        f"({_g(r['torque']['answer'])} N.m; the laboratory's stepper: {_range_text(r['range'])}), where "
-                        f"the printed step travels {_g(r['travel'])} deg (dv and overshoot)" for r in lost_torque)
-            + "; for the rows a stronger stepper saves, "
-            + "; ".join(f"{r['theta20']:g}/{r['dv']:g} {_range_text(r['answer_range'])} ({_g(r['tau_max_needed'])} N.m)"
-                        for r in saved_torque) + ".")
-    lines += ["", f"**Answer, ramp.** A ramp saves {len(saved_ramp)} of the {len(slipping)} rows that slip"
-              + (f", lasting {_span([r['ramp_needed'] for r in saved_ramp])} s" if saved_ramp else "")
-              + (f" (row {_rows_text([key_of(r) for r in lost_ramp])} cannot be saved within {RAMP_LIMIT:g} s)"
-                 if lost_ramp else "")
-              + "."]
-    thesis_ramp = facts.get("ramp_printed")
-    thesis_row = next((r for r in slipping if key_of(r) == (0.0, 0.0, 50.0)), None)
-    if thesis_ramp and thesis_row is not None and math.isfinite(thesis_row["ramp_needed"]):
-        lines.append(f"For the 50 deg step at theta20 = 0 it is {_g(thesis_row['ramp_needed'])} s; the thesis' ramp of "
-                     f"Fig. V.15 ({thesis_ramp['duration']:g} s, {_g(thesis_ramp['angle'])} deg(el)) is "
-                     f"{_g(100 * (thesis_ramp['duration'] / thesis_row['ramp_needed'] - 1.0), 2)} % longer than it "
-                     "needs to be.")
-    lines += ["", "![slip margin](figures/slip_margin_ramp.png)", ""]
+             f"Written by `armcosim conclusions` from {facts['cases']} co-simulated cases (sweep/sweep.csv, each "
+             f"computed once: a rerun reuses them) and the linear analysis below; this run took "
+             f"{round(facts['elapsed'])} s. The tables reduced_order.csv and slip_remedies.csv are in SI units; "
+             "every number in this text is one of the tables below or a setting of the study.", ""]
+    lines += _question_1(reduced, limit_deg)
+    lines += _other_reading(design_study, design_rows)
+    lines += _question_2(remedies, facts, limit_deg)
     return "\n".join(lines) + "\n"
 
 
-def _shape_text(mode):
-    other = _g(mode["shape"], 2)
-    return f"1 : {other}" if mode["link"] == 1 else f"{other} : 1"
+def _question_1(reduced, limit_deg):
+    lines = ["## 1. Can the sixth-order system be approximated by a fourth-order one?", "",
+             "> \"as the two real poles of the closed loop system are moved away from the origin of the s plane, "
+             "better responses are obtained. This suggests that the sixth order system can be approximated by a "
+             "fourth order system. However this is still questionable and it is left for further research.\" (Ch. VI)",
+             "", "### The closed loop without its two real poles", "",
+             "**Method.** The linear loop of Figure I.2 at theta20 = 0, from the command v to the angles theta, has ten "
+             "states; the four compensator modes (the roots of |Q(s)|) are not excited by v, and its minimal "
+             "realisation (python-control's `minreal`) has six. Its Hankel singular values (`control.hsvd`, SLICOT "
+             "through slycot) are those of that minimal realisation: the ten-state loop's Gramians are singular and "
+             "give complex values in floating point. The fourth-order model is its balanced residualisation "
+             "(`control.balred`, `matchdc`), chosen over balanced truncation because a position servo is judged by "
+             "where it stops: residualisation keeps the DC gain (the identity), truncation does not. Its response "
+             f"to a {_g(REDUCED_STEP_DEG)} deg step of both joints is compared over {_g(REDUCED_STOP_TIME)} s with "
+             "the sixth-order loop's (exactly, on the linearised arm) and with the co-simulation of PlanarArm.fmu "
+             "(the nonlinear arm) and PolePlacementController.fmu under the same design (the communication step "
+             f"{_g(COMM_STEP_FRACTION)} of the coupling's predicted stability limit where the default is too large).", ""]
+    cells = []
+    for r in reduced:
+        ratio = r["max_dev_linear"] / r["max_dev_nonlinear"]
+        slip = "-" if not math.isfinite(r["peak_angle"]) else ("Y" if r["peak_angle"] > limit_deg else "N")
+        cells.append([f"{r['real_pole_1']:g}, {r['real_pole_2']:g}", _g(r["hsv"][3]), _g(r["hsv_5"]), _g(r["hsv_6"]),
+                      _g(r["hsv_5"] / r["hsv"][3]), _g(r["max_dev_linear"]), _g(math.degrees(r["max_dev_linear"])),
+                      _g(r["max_dev_nonlinear"]), _g(ratio), _g(r["peak_torque"]), _g(r["peak_angle"]), slip,
+                      _g(r["comm_step"])])
+    lines += _table(["real poles [1/s]", "hsv_4", "hsv_5", "hsv_6", "hsv_5 / hsv_4", "max dev., linear arm [rad]",
+                     "[deg]", "max dev., nonlinear arm [rad]", "linear / nonlinear dev.", "nonlinear: peak torque [N.m]",
+                     "largest torque angle [deg(el)]", "slip", "communication step [s]"], cells) + [""]
+    ordered = sorted(reduced, key=lambda r: -r["real_pole_1"])  # the slowest real poles first
+    steps = list(zip(ordered, ordered[1:]))
+    trend_cells = [[_pair_name(a), _pair_name(b), _g(b["real_pole_1"] / a["real_pole_1"]), _g(a["hsv_5"] / b["hsv_5"]),
+                    _g(a["max_dev_linear"] / b["max_dev_linear"]), _g(a["max_dev_nonlinear"] / b["max_dev_nonlinear"])]
+                   for a, b in steps]
+    if trend_cells:
+        lines += ["Moving the real poles out (each ratio: the first pair's value over the second's):", ""]
+        lines += _table(["from [1/s]", "to [1/s]", "times further out", "hsv_5 ratio", "linear dev. ratio",
+                         "nonlinear dev. ratio"], trend_cells) + [""]
+    thesis = min(reduced, key=lambda r: abs(r["real_pole_1"] - complex(THESIS_POLES[2]).real))
+    adequate = [r for r in reduced if r["max_dev_linear"] <= ADEQUATE * r["max_dev_nonlinear"]]
+    good = thesis in adequate
+    answer = (f"**Answer.** {'Yes' if good else 'No'}. With the thesis' real poles {_pair_name(thesis)} 1/s the "
+              f"fourth-order model follows the sixth-order loop's {_g(REDUCED_STEP_DEG)} deg step within "
+              f"{_g(thesis['max_dev_linear'])} rad ({_g(math.degrees(thesis['max_dev_linear']))} deg) on the linear "
+              f"arm, and the nonlinear arm within {_g(thesis['max_dev_nonlinear'])} rad: the model's own error is "
+              f"{_g(thesis['max_dev_linear'] / thesis['max_dev_nonlinear'])} of what the nonlinearity adds, so "
+              + ("the two real poles can be ignored." if good else "the two real poles cannot be ignored."))
+    if steps:
+        tenfold = all(_g(b["real_pole_1"] / a["real_pole_1"]) == "10" for a, b in steps)
+        answer += (" On the linear arm every tenfold move of the real poles divides hsv_5 by "
+                   f"{_span([a['hsv_5'] / b['hsv_5'] for a, b in steps])} and the deviation by "
+                   f"{_span([a['max_dev_linear'] / b['max_dev_linear'] for a, b in steps])} (nearly 1/|p|^2)."
+                   if tenfold else " How the linear deviation changes with the real poles is in the table above.")
+    lines += [answer, ""]
+    sentence = (f"The fourth-order model's error is at most {_g(ADEQUATE)} of the nonlinear arm's departure at "
+                f"{', '.join(_pair_name(r) for r in adequate) or 'none of the pairs'} 1/s"
+                + "".join(f"; at {_pair_name(r)} 1/s it is {_g(r['max_dev_linear'] / r['max_dev_nonlinear'])} of it"
+                          for r in reduced if r not in adequate) + ".")
+    if steps:
+        moves = [("falls" if a["max_dev_nonlinear"] >= b["max_dev_nonlinear"] else "grows") for a, b in steps]
+        sentence += (" What the real poles change is the nonlinear arm's departure from the linear response: it "
+                     + "; ".join(f"{move} from {_pair_name(a)} to {_pair_name(b)} 1/s (ratio "
+                                 f"{_g(a['max_dev_nonlinear'] / b['max_dev_nonlinear'])})"
+                                 for move, (a, b) in zip(moves, steps)) + ".")
+    slipping = [r for r in reduced if math.isfinite(r["peak_angle"]) and r["peak_angle"] > limit_deg]
+    if slipping:
+        sentence += (f" The {_g(REDUCED_STEP_DEG)} deg step slips at {', '.join(_pair_name(r) for r in slipping)} 1/s "
+                     f"(largest torque angle {', '.join(_g(r['peak_angle']) for r in slipping)} deg(el)).")
+    lines += [sentence, ""]
+    for r in reduced:
+        if r["failure"]:
+            lines += [f"The nonlinear run with the real poles at {_pair_name(r)} 1/s failed: {r['failure']}", ""]
+    return lines + ["![step responses](figures/reduced_order_steps.png)", ""]
 
 
-def _cell(value):
-    """A table cell: inf (a response that never settled) and nan (not measured) spelled out."""
-    if isinstance(value, str):
-        value = float(value) if value.replace(".", "", 1).lstrip("-").isdigit() or value in ("inf", "nan") else value
-    if isinstance(value, float) and math.isinf(value):
-        return "inf"
-    return _g(value) if not isinstance(value, str) else value
+def _other_reading(design_study, design_rows):
+    model, loops = design_study["model"], design_study["loops"]
+    fast, slow = model["fast"], model["slow"]
+    lines = ["### The other reading: a compensator designed on a fourth-order model of the arm", "",
+             "**Which states.** The arm linearised at theta20 = 0 has two drive integrators (x5, x6: the steppers' "
+             "field angles, x5' = kv u1) and two elastic modes, the links swinging on the steppers' springs with the "
+             "drives at rest:", ""]
+    lines += _table(["mode", "frequency [rad/s]", "damping ratio", "theta1 : theta2", "mainly"],
+                    [[name, _g(mode["frequency"]), _g(mode["damping"], 2), _shape_text(mode), f"link {mode['link']}"]
+                     for name, mode in (("slow elastic", slow), ("fast elastic", fast))]) + [""]
+    lines += ["The integrators carry the steady state and must stay; the fourth-order model drops the fast elastic "
+              "pair by modal truncation (the arm's DC gain is infinite, so there is nothing to match; residualising "
+              "would give the model a direct path from voltage to angle that the arm does not have). "
+              "`controller_fmu.place` on it with the four complex poles of the thesis (the real ones at infinity) "
+              "and its four roots of |Q(s)| gives a compensator of the structure of Figure IV.1 (four states); "
+              "PolePlacementController.fmu runs it with `design_order = 4`.", ""]
+    stable = [t2 for t2, loop in loops.items() if loop["margin"] < 0]
+    least = min(loop["damping"] for loop in loops.values())
+    lines += [f"On the linearised sixth-order arm the loop is stable at {len(stable)} of the {len(loops)} equilibria "
+              f"of Table V.8, and its least damped pair (the fast elastic mode, which the model does not know) keeps "
+              f"a damping ratio of {_g(least, 2)} at worst:", ""]
+    lines += _table(["theta20 [deg]", "largest real part of the loop's poles [1/s]", "least damped pair [rad/s]",
+                     "its damping ratio"],
+                    [[f"{t2:g}", _g(loop["margin"]), _g(loop["frequency"]), _g(loop["damping"], 2)]
+                     for t2, loop in loops.items()]) + [""]
+    cells, both, slips4, slips6, lost = [], [], [], [], []
+    for (t1, t2, dv), pair in design_rows.items():
+        six, four = pair["sixth"], pair["fourth"]
+        named = {"theta20": t2, "dv": dv}
+        settle = math.nan
+        error = math.nan
+        if six["stable"] == "Y" and four["stable"] == "Y" and math.isfinite(_number(six["nl_st"])) and math.isfinite(
+                _number(four["nl_st"])):
+            settle = _number(four["nl_st"]) / _number(six["nl_st"])
+            error = _number(four["max_err"]) / _number(six["max_err"])
+            both.append((settle, error))
+        slips4 += [named] if four["slip"] == "Y" else []
+        slips6 += [named] if six["slip"] == "Y" else []
+        lost += [named] if four["stable"] != "Y" else []
+        cells.append([f"{t2:g}", f"{dv:g}"] + [_g(_number(pair[which][name])) for name in ("nl_po", "nl_st", "max_err")
+                                               for which in ("sixth", "fourth")]
+                     + [_g(settle), _g(error), six["slip"], four["slip"], six["stable"], four["stable"]])
+    lines += [f"Co-simulated on PlanarArm.fmu (nonlinear), each row as in Table V.8 (sixth: the thesis' design; fourth: "
+              "the design on the fourth-order model; P.O. and max. error in deg, S.T. in s, inf: not settled):", ""]
+    lines += _table(["theta20", "dv", "P.O. sixth", "P.O. fourth", "S.T. sixth", "S.T. fourth", "max err sixth",
+                     "max err fourth", "S.T. fourth / sixth", "max err fourth / sixth", "slip sixth", "slip fourth",
+                     "settled sixth", "settled fourth"], cells) + [""]
+    works = not lost and len(slips4) <= len(slips6) and len(stable) == len(loops)
+    answer = (f"**Answer.** {'It works' if works else 'It does not work'} on the real arm: designed on the "
+              f"fourth-order model, the compensator slips in {len(slips4)} of the {len(design_rows)} rows (the "
+              f"thesis' design: {len(slips6)}) and does not settle within 1 deg in {len(lost)} ({_names(lost)}, "
+              "theta20/dv in deg)")
+    if both:
+        answer += (f"; where both settle it takes {_span([b[0] for b in both])} times as long and its "
+                   f"linear/nonlinear error is {_span([b[1] for b in both])} times the thesis' design's")
+    answer += "."
+    if least < RINGING:
+        answer += (" The thesis' design places all six poles of the arm's loop, the fast elastic mode's among them; "
+                   "the design on the fourth-order model does not know that mode and leaves it ringing (damping ratio "
+                   f"{_g(least, 2)} at worst, above).")
+    return lines + [answer, ""]
 
 
-def _slip_text(angle):
-    return "-" if not math.isfinite(angle) else ("Y" if angle > math.degrees(SLIP_ANGLE) else "N")
-
-
-def _range_text(offset):
-    return "nowhere within 180 deg of it" if offset is None else f"{offset:g} deg beyond it"
-
-
-def _lost_torque_text(r):
-    torque = r["torque"]
-    if torque["outcome"] == UNSTABLE:
-        return (f"at {r['theta20']:g}/{r['dv']:g} the loop is lost from {_g(torque['answer'])} N.m on (it still slips "
-                f"at {_g(torque['below'])} N.m)")
-    return f"at {r['theta20']:g}/{r['dv']:g} it still slips at {_g(torque['below'])} N.m"
-
-
-# ----------------------------------------------------------------------------- the study
+def _question_2(remedies, facts, limit_deg):
+    printed = facts["printed"]
+    slipping = [r for r in remedies if r["slip"] == "Y"]
+    agree = [r for r in remedies if printed.get((int(r["theta10"]), int(r["theta20"]), int(r["dv"]))) == r["slip"]]
+    lines = ["## 2. How much torque, how long a ramp?", "",
+             "> \"To compensate for the slippage of the stepper motor the following are recommended: 1- Use a stepper "
+             "motor which is capable of producing higher torque. 2- Apply ramp inputs instead of step inputs.\" (Ch. VI)",
+             "", f"**Method.** Every row of Table V.8, co-simulated as there ({_g(facts['stop_time'])} s, the nonlinear "
+             f"arm PlanarArm.fmu); a row slips when a stepper's torque angle exceeds {_g(limit_deg)} deg(el) (the end "
+             "of its linear range, Fig. II.2). A run is *saved* when it does not slip and ends within "
+             f"{_g(SETTLE_LIMIT_DEG)} deg of its command; it is *lost* when it diverges or does not end there. A "
+             "stronger stepper of the same step angle has a stiffness ktau proportional to its holding torque "
+             "tau_max (the torque angle ties the rotor's lag to the step angle), and the compensator is designed "
+             "anew for it (PolePlacementController's ktau). Each answer is a bisection to "
+             f"{_g(100 * TOLERANCE)} % on the sweep engine, its first bracket around a prediction (the torque: the "
+             "peak torque of the printed run; the ramp: the torque angle taken as inversely proportional to the "
+             "ramp duration, from a first ramp at the rate of the thesis' Fig. V.15). A row that no holding torque "
+             f"up to {_g(TORQUE_LIMIT)} N.m, or no ramp up to {_g(RAMP_LIMIT)} s, saves is *not saved*: inf in "
+             "slip_remedies.csv.", "",
+             f"Our slip column agrees with the printed one in {len(agree)} of {len(remedies)} rows.", ""]
+    torque_cells = []
+    for r in remedies:
+        key = (int(r["theta10"]), int(r["theta20"]), int(r["dv"]))
+        torque = r["torque"]
+        needed = r["tau_max_needed"]
+        torque_cells.append([
+            f"{r['theta20']:g}", f"{r['dv']:g}", printed.get(key, "-"), r["slip"], _g(r["peak_torque"]), _g(needed),
+            _g(needed / TABLE_II_1.tau_max) if math.isfinite(needed) else "-",
+            _g(100 * (needed / r["peak_torque"] - 1.0), 2) if math.isfinite(needed) else "-",
+            _g(torque["below"]), _g(torque["answer"]), torque["outcome"], _range_text(r["range"]),
+            _range_text(r["answer_range"]), _g(r["travel"])])
+    lines += ["A stronger stepper (theta10 = 0; the last three columns: how far, linearised, the elbow may go past "
+              "theta20 before the loop is unstable, with the laboratory's stepper and with the torque where the "
+              "search ended, and how far the printed step goes: dv plus its overshoot):", ""]
+    lines += _table(["theta20", "dv", "slip (printed)", "slip", "peak torque of the step [N.m]",
+                     "tau_max needed [N.m]", "x the laboratory's", "over the peak torque [%]", "still slips at [N.m]",
+                     "search ended at [N.m]", "there", "elbow range, laboratory's [deg]", "elbow range, at the end [deg]",
+                     "travel of the step [deg]"], torque_cells) + [""]
+    saved = [r for r in slipping if math.isfinite(r["tau_max_needed"])]
+    lost = [r for r in slipping if not math.isfinite(r["tau_max_needed"])]
+    found = [r for r in remedies if math.isfinite(r["tau_max_needed"])]
+    answer = f"**Answer, torque.** A stronger stepper saves {len(saved)} of the {len(slipping)} rows that slip"
+    if saved:
+        answer += (f", with {_span([r['tau_max_needed'] for r in saved])} N.m at the joint "
+                   f"({_span([r['tau_max_needed'] / TABLE_II_1.tau_max for r in saved])} times the laboratory's "
+                   f"{_g(TABLE_II_1.tau_max)} N.m)")
+    answer += "."
+    if found:
+        over = [100 * (r["tau_max_needed"] / r["peak_torque"] - 1.0) for r in found]
+        answer += (f" Wherever a torque was found (slipping rows or not) it is {_span([float(_g(v, 2)) for v in over])} % "
+                   "over the peak torque of the printed step, as the linear theory says: the design recomputed for "
+                   "the stiffer stepper keeps theta(t), and with it the torque the links need, as it was; only the "
+                   "stepper's lag behind its field shrinks.")
+    lines += [answer]
+    if lost:
+        lines += [f"It cannot save {len(lost)} ({_names(lost)}, theta20/dv in deg): before the step stops slipping "
+                  "the loop is lost, from " + ", ".join(f"{_g(r['torque']['answer'])} N.m ({_row_name(r)})" for r in lost)
+                  + " on."]
+        shrinks = all(r["answer_range"] is not None and (r["range"] is None or r["answer_range"] < r["range"])
+                      for r in lost)
+        short = all(r["answer_range"] is not None and r["answer_range"] <= r["travel"] for r in lost)
+        if shrinks:
+            lines += ["Why: the design recomputed for a stiffer stepper tolerates less travel of the elbow away from the "
+                      "angle it was made for (elbow range, linearised: "
+                      + ", ".join(f"{_range_text(r['answer_range'])} deg at {_g(r['torque']['answer'])} N.m against "
+                                  f"{_range_text(r['range'])} deg for {_row_name(r)}" for r in lost) + ")"
+                      + (", less than these steps travel." if short else ".")
+                      + (" The rows it saves: " + ", ".join(f"{_row_name(r)} {_range_text(r['answer_range'])}"
+                                                             for r in saved) + " deg." if saved else "")]
+    ramp_cells = []
+    for r in slipping:
+        ramp = r["ramp"]
+        ramp_cells.append([f"{r['theta20']:g}", f"{r['dv']:g}", _g(r["peak_angle"]), _g(r["ramp_needed"]),
+                           _g(ramp["below"]), ramp["outcome"], str(len(ramp["results"]) - 1)])
+    lines += ["", "Ramps to the same step, the laboratory's steppers (rows that slip; runs: ramps co-simulated):", ""]
+    lines += _table(["theta20", "dv", "largest torque angle of the step [deg(el)]", "ramp needed [s]",
+                     "still slips at [s]", "there", "runs"], ramp_cells) + [""]
+    saved_ramp = [r for r in slipping if math.isfinite(r["ramp_needed"])]
+    lost_ramp = [r for r in slipping if not math.isfinite(r["ramp_needed"])]
+    answer = f"**Answer, ramp.** A ramp saves {len(saved_ramp)} of the {len(slipping)} rows that slip"
+    if saved_ramp:
+        answer += f", lasting {_span([r['ramp_needed'] for r in saved_ramp])} s"
+    if lost_ramp:
+        answer += f"; {_names(lost_ramp)} cannot be saved by a ramp up to {_g(RAMP_LIMIT)} s"
+    answer += "."
+    thesis_ramp = facts.get("ramp_printed")
+    row = next((r for r in saved_ramp if (r["theta10"], r["theta20"], r["dv"]) == (0.0, 0.0, 50.0)), None)
+    if thesis_ramp and row is not None:
+        answer += (f" For the 50 deg step at theta20 = 0 it is {_g(row['ramp_needed'])} s: the thesis' ramp of Fig. "
+                   f"V.15 ({_g(thesis_ramp['duration'])} s, {_g(thesis_ramp['angle'])} deg(el) as printed) is "
+                   + ("just long enough." if thesis_ramp["duration"] >= row["ramp_needed"] else "too short."))
+    return lines + [answer, "", "![slip margin](figures/slip_margin_ramp.png)", ""]
 
 
 def _write_csv(path, columns, rows):
@@ -835,12 +914,6 @@ def conclusions(out_dir, fmu_dir, scheduler=None, workers=None, rows=TABLE_V8_CA
     design_study = fourth_order_design_study(sorted({row[1] for row in rows}))
     remedies = slip_remedy_rows(rows, base, {row: results[("torque", row)] for row in rows},
                                 {row: results[("ramp", row)] for row in rows if ("ramp", row) in results})
-    for remedy in remedies:  # how far the elbow may go, linearised, with the printed and the lost stepper
-        torque = remedy["torque"]
-        remedy["range"] = elbow_range(remedy["theta20"], TABLE_II_1.tau_max, remedy["dv"])
-        remedy["answer_range"] = (elbow_range(remedy["theta20"], torque["answer"], remedy["dv"])
-                                  if torque["answer"] is not None else None)
-        remedy["travel"] = remedy["dv"] + float(base[(remedy["theta10"], remedy["theta20"], remedy["dv"])]["nl_po"])
     _write_csv(out_dir / "reduced_order.csv", REDUCED_ORDER_COLUMNS, reduced)
     _write_csv(out_dir / "slip_remedies.csv", SLIP_REMEDY_COLUMNS, remedies)
     reduced_order_figure(panels, figures / "reduced_order_steps.png")

@@ -188,3 +188,17 @@ def test_build_refuses_an_unknown_platform(tmp_path):
     assert result.returncode == 2
     assert "--platforms: platforms must be some of linux64, win64, darwin64; got 'win32'" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize("arguments, fragment", [(["--workers", "0"], "--workers must be a whole number >= 1"),
+                                                 (["--stop-time", "-1"], "--stop-time must be > 0 s")])
+def test_conclusions_refuses_bad_flags_before_any_work(tmp_path, arguments, fragment):
+    result = run("conclusions", "--out", str(tmp_path / "out"), *arguments)
+    assert result.returncode == 2 and fragment in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_conclusions_is_a_command():
+    result = run("conclusions", "--help")
+    assert result.returncode == 0
+    assert all(flag in result.stdout for flag in ("--out", "--quick", "--workers", "--scheduler", "--stop-time"))

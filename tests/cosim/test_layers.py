@@ -31,8 +31,9 @@ ALLOWED = {
 }
 #: Third-party modules that may be imported inside a function: optional (the test extra's engines),
 #: or needed by one path only and not to be required of every host that runs our FMUs (python-control
-#: for the emulated digital designs, pythonfmu's builder, matplotlib for figures).
-OPTIONAL = ("ecospy", "libcosimpy", "matplotlib", "pythonfmu", "control", "distributed", "dask.distributed")
+#: for the emulated digital designs, slycot for the model reduction, pythonfmu's builder, matplotlib for
+#: figures).
+OPTIONAL = ("ecospy", "libcosimpy", "matplotlib", "pythonfmu", "control", "slycot", "distributed", "dask.distributed")
 
 
 def _module_name(path):

@@ -4,7 +4,8 @@ import math
 import numpy as np
 import scipy.linalg
 
-from controller_fmu import manipulator_design
+from controller_fmu import THESIS_POLES, manipulator_design
+from controller_fmu.reduced_order import fourth_order_design
 
 EQ = (0.2, 0.5)
 V = (0.2 + math.radians(10.0), 0.5 - math.radians(5.0))
@@ -59,6 +60,15 @@ def test_calculated_parameters_equal_the_design(new_instance):
     design = manipulator_design(EQ[1])
     g = c.get_reals(["g11", "g12", "g21", "g22"])
     assert g == [float(v) for v in np.ravel(design.G)]
+    assert c.get_reals([f"sigma{k}" for k in range(36)]) == [float(s) for s in design.sigma]
+    assert c.get_reals([f"q{k}" for k in range(4)]) == [float(q) for q in design.q]
+
+
+def test_design_order_4_is_the_design_on_the_fourth_order_model(new_instance):
+    """p3, p6 (the real poles) are not used; the rest of the parameters as for the thesis' design."""
+    c = _controller(new_instance, design_order=4, p3_re=-123.0, p6_re=-456.0)
+    design = fourth_order_design(EQ[1], poles=[THESIS_POLES[k] for k in (0, 1, 3, 4)])
+    assert c.get_reals(["g11", "g12", "g21", "g22"]) == [float(v) for v in np.ravel(design.G)]
     assert c.get_reals([f"sigma{k}" for k in range(36)]) == [float(s) for s in design.sigma]
     assert c.get_reals([f"q{k}" for k in range(4)]) == [float(q) for q in design.q]
 

@@ -76,8 +76,10 @@ def _initialize_with(instance, **values):
         ({"kv": 0.0}, ["kv"]),
         ({"input_extrapolation_order": 3, "u_path_extrapolation_order": -1},
          ["input_extrapolation_order", "u_path_extrapolation_order"]),
+        ({"design_order": 5}, ["design_order"]),
     ],
-    ids=["rhp", "imaginary-axis", "non-conjugate", "non-conjugate-w2", "observer", "mass-length", "kv", "orders"],
+    ids=["rhp", "imaginary-axis", "non-conjugate", "non-conjugate-w2", "observer", "mass-length", "kv", "orders",
+         "design-order"],
 )
 def test_controller_rejects_bad_parameters(new_instance, values, names):
     c = new_instance("PolePlacementController")

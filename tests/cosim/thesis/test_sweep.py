@@ -61,6 +61,25 @@ def test_a_row_equals_the_single_case_cosimulation(fmu_paths):
     assert row["stable"] == "Y"
 
 
+def test_the_remedy_parameters_are_case_settings(fmu_paths):
+    """ramp, tau_max, design_order and linear enter the key; a ramp case and a stronger stepper's run the
+    single-case co-simulations they name; a case without the linear arm has no linear columns."""
+    fmu_dir = fmu_paths["PlanarArm"].parent
+    keys = {SweepCase(0.0, 0.0, 30.0, 30.0, **extra).key()
+            for extra in ({}, {"ramp": 0.4}, {"tau_max": 8.6}, {"design_order": 4}, {"linear": False})}
+    assert len(keys) == 5
+    case = SweepCase(0.0, 0.0, 30.0, 30.0, ramp=0.4, tau_max=8.6, linear=False)
+    row = sweep_row(case, fmu_dir, STOP)
+    nonlinear = simulate_case(Case("c", (0.0, 0.0), "ramp", (30.0, 30.0), "nonlinear", stop_time=STOP, duration=0.4,
+                                   tau_max=8.6), fmu_dir)
+    expected = table_v8_record(nonlinear, nonlinear, (0.0, 0.0), (math.radians(30.0),) * 2)
+    assert {name: row[name] for name in ("nl_po", "nl_st", "slip", "max_tau", "max_dtheta_e")} == \
+        {name: expected[name] for name in ("nl_po", "nl_st", "slip", "max_tau", "max_dtheta_e")}
+    assert all(math.isnan(row[name]) for name in ("lin_po", "lin_st", "max_err"))
+    # the stronger stepper's torque angle: 45 deg(el) at its own tau_max (stiffness scaled with it)
+    assert row["max_dtheta_e"] == pytest.approx(45.0 * row["max_tau"] / 8.6, rel=1e-3)
+
+
 def test_a_digital_case_without_a_sample_period_runs_at_the_fmus_default(fmu_paths):
     """sweep_cases(controller=("digital",)) leaves T unset: the case runs at the FMU's 1 ms, as T = 1 ms does."""
     fmu_dir = fmu_paths["PlanarArm"].parent
