@@ -9,6 +9,8 @@
 * :mod:`~cosim.thesis.printed` -- the printed tables, shipped as package data;
 * :mod:`~cosim.thesis.sweep`, :mod:`~cosim.thesis.studies` -- sweeps on Dask, the envelope and payload
   studies;
+* :mod:`~cosim.thesis.conclusions` -- ``armcosim conclusions``: Chapter VI's open questions (the
+  fourth-order approximation, the holding torque and the ramp that stop the slip);
 * :mod:`~cosim.thesis.native` -- the digital controller exported as a native C FMU.
 
 Imports point down: to ``cosim.analysis``, ``cosim.fmi``, ``plant_fmu``, ``controller_fmu``.
