@@ -7,6 +7,7 @@ bisection's answer, and its numbers against independent computations.
 import csv
 import math
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -206,8 +207,9 @@ def test_the_reduced_order_row_against_independent_computations(answered):
     assert float(row["max_dev_nonlinear"]) == pytest.approx(np.max(np.abs(deviation)), rel=1e-3)
 
 
-def test_a_rerun_computes_nothing_and_writes_the_same_tables(answered):
-    out = answered["out"]
+def test_a_rerun_computes_nothing_and_writes_the_same_tables(answered, tmp_path):
+    out = tmp_path / "again"
+    shutil.copytree(answered["out"], out)  # (the other tests read the first run's files)
     cases = sorted((out / "sweep" / "cases").glob("*.json"))
     before = {path: path.stat().st_mtime_ns for path in cases}
     tables = {name: (out / name).read_text() for name in ("reduced_order.csv", "slip_remedies.csv")}
