@@ -568,9 +568,10 @@ def _question_1(reduced, limit_deg):
              "", "### The closed loop without its two real poles", "",
              "**Method.** The linear loop of Figure I.2 at theta20 = 0, from the command v to the angles theta, has ten "
              "states; the four compensator modes (the roots of |Q(s)|) are not excited by v, and its minimal "
-             "realisation (python-control's `minreal`) has six. Its Hankel singular values (`control.hsvd`, SLICOT "
-             "through slycot) are those of that minimal realisation: the ten-state loop's Gramians are singular and "
-             "give complex values in floating point. The fourth-order model is its balanced residualisation "
+             "realisation (python-control's `minreal`) has six. Its Hankel singular values are those of that minimal "
+             "realisation (on the ten-state loop its singular Gramians spoil the small ones), by SLICOT's "
+             "square-root method (AB09AD through slycot; `control.hsvd` multiplies the two Gramians and loses the "
+             "small values to roundoff). The fourth-order model is its balanced residualisation "
              "(`control.balred`, `matchdc`), chosen over balanced truncation because a position servo is judged by "
              "where it stops: residualisation keeps the DC gain (the identity), truncation does not. Its response "
              f"to a {_g(REDUCED_STEP_DEG)} deg step of both joints is compared over {_g(REDUCED_STOP_TIME)} s with "
