@@ -494,10 +494,9 @@ def _command_payload(arguments):
 
 
 def _command_conclusions(arguments):
-    if arguments.workers is not None and arguments.workers < 1:
-        raise CommandLineError(f"--workers must be a whole number >= 1; got {arguments.workers}")
-    if not arguments.stop_time > 0:
-        raise CommandLineError(f"--stop-time must be > 0 s; got {arguments.stop_time}")
+    problems = _study_problems(arguments)
+    if problems:
+        raise CommandLineError(problems)
     out = Path(arguments.out)
     fmus = _fmus(arguments.fmu_dir or out / "fmus")
     rows, pairs = (QUICK_ROWS, QUICK_POLE_PAIRS) if arguments.quick else (TABLE_V8_CASES, REAL_POLE_PAIRS)
@@ -505,7 +504,7 @@ def _command_conclusions(arguments):
           f"{'scheduler ' + arguments.scheduler if arguments.scheduler else 'a local Dask cluster'}")
     started = time.perf_counter()
     conclusions(out, Path(fmus["PlanarArm"]).parent, scheduler=arguments.scheduler, workers=arguments.workers,
-                rows=rows, pole_pairs=pairs, stop_time=arguments.stop_time)
+                rows=rows, pole_pairs=pairs, stop_time=arguments.stop_time, retry_failed=arguments.retry_failed)
     print(f"wrote {out / 'conclusions.md'}, {out / 'reduced_order.csv'}, {out / 'slip_remedies.csv'} and "
           f"{out / 'figures'} in {time.perf_counter() - started:.0f} s")
     return 0
@@ -626,6 +625,7 @@ def build_parser():
                          help="[s] of each Table V.8 case (Table V.8: 15)")
     answers.add_argument("--quick", action="store_true",
                          help="a smoke test: rows 0/0/10 and 0/0/30, real poles -90, -80 only")
+    answers.add_argument("--retry-failed", action="store_true", help="run the cases stored as failed again")
     answers.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT")
     answers.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
     answers.add_argument("--fmu-dir", help="use (or build into) this directory of FMUs (default OUT/fmus)")
@@ -641,7 +641,7 @@ def build_parser():
 
 
 #: Commands whose work survives an interruption: a rerun on the same --out does only what is missing.
-RESUMABLE = ("sweep", "envelope", "payload", "reproduce")
+RESUMABLE = ("sweep", "envelope", "payload", "reproduce", "conclusions")
 
 
 def _one_line_warning(message, category, filename, lineno, line=None):

@@ -28,6 +28,7 @@
 Every number in ``conclusions.md`` is computed from the tables it shows (:func:`report_text`).
 """
 import csv
+import logging
 import math
 import time
 from pathlib import Path
@@ -55,7 +56,7 @@ from .figures import reduced_order_figure, slip_margin_figure
 from .printed import printed_figures, printed_table_v8
 from .reproduce import run_case
 from .signals import THESIS_RAMP_TIME
-from .sweep import SETTLE_LIMIT_DEG, SweepCase, run_sweep
+from .sweep import SETTLE_LIMIT_DEG, SweepCase, local_cluster, run_sweep
 
 __all__ = [
     "REAL_POLE_PAIRS",
@@ -803,7 +804,7 @@ def _write_csv(path, columns, rows):
 
 
 def conclusions(out_dir, fmu_dir, scheduler=None, workers=None, rows=TABLE_V8_CASES, pole_pairs=REAL_POLE_PAIRS,
-                stop_time=STOP_TIME, progress=True):
+                stop_time=STOP_TIME, progress=True, retry_failed=False):
     """Answer Chapter VI's questions into ``out_dir`` (conclusions.md, the two CSVs, figures/).
 
     Parameters
@@ -822,6 +823,10 @@ def conclusions(out_dir, fmu_dir, scheduler=None, workers=None, rows=TABLE_V8_CA
         The real poles of question 1 [1/s].
     stop_time : float
         Each sweep case's duration [s] (Table V.8: 15).
+    progress : bool
+        A line per round of cases on standard output.
+    retry_failed : bool
+        Run the sweep cases stored as failed again (:func:`cosim.thesis.sweep.run_sweep`).
 
     Returns
     -------
@@ -842,7 +847,7 @@ def conclusions(out_dir, fmu_dir, scheduler=None, workers=None, rows=TABLE_V8_CA
         problems.append("rows: give at least one (theta10, theta20, dv) row")
     if problems:
         raise InputError(problems)
-    from dask.distributed import Client, LocalCluster  # optional at import: only the studies need it
+    from dask.distributed import Client  # optional at import: only the studies need it
 
     started = time.perf_counter()
     out_dir = Path(out_dir)
@@ -850,17 +855,16 @@ def conclusions(out_dir, fmu_dir, scheduler=None, workers=None, rows=TABLE_V8_CA
     for folder in (out_dir / "sweep", out_dir / "runs", figures):
         folder.mkdir(parents=True, exist_ok=True)
     rows = [tuple(float(v) for v in row) for row in rows]
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) \
-        if scheduler is None else None
+    cluster = local_cluster(workers) if scheduler is None else None  # one cluster for every round
     address = scheduler or cluster.scheduler_address
     client = Client(address)
     evaluated = []
     swept = {"theta2", "step1", "ramp", "tau_max", "design_order"}
 
-    def run(cases):
+    def run(cases, retry=retry_failed):
         evaluated.extend(cases)
         found = run_sweep(cases, out_dir / "sweep", fmu_dir, swept=swept, scheduler=address, progress=False,
-                          stop_time=stop_time)
+                          stop_time=stop_time, retry_failed=retry)
         if progress:
             print(f"  {len(cases)} cases done ({len(dict.fromkeys(evaluated))} in all, "
                   f"{time.perf_counter() - started:.0f} s)", flush=True)
@@ -904,8 +908,11 @@ def conclusions(out_dir, fmu_dir, scheduler=None, workers=None, rows=TABLE_V8_CA
         results = run_searches(searches, make_case, run_with_extra)
         run_with_extra([])  # (if no search ran)
         design_rows = {row: {"sixth": base[row], "fourth": by_key[fourth_cases[row].key()]} for row in rows}
-        run(list(dict.fromkeys(evaluated)))  # sweep.csv of every case (nothing left to compute)
+        run(list(dict.fromkeys(evaluated)), retry=False)  # sweep.csv of every case (nothing left to compute)
         runs = {pair: future.result() for pair, future in futures.items()}
+    except KeyboardInterrupt:  # every finished case is stored; what the stopping cluster logs is no news
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        raise
     finally:
         client.close()
         if cluster is not None:

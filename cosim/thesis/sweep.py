@@ -58,6 +58,7 @@ __all__ = [
     "sweep_cases",
     "sweep_row",
     "run_sweep",
+    "local_cluster",
     "SweepError",
 ]
 
@@ -392,7 +393,7 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
         if problems:
             raise SweepError([p + " (the controller FMU's default sample period)" for p in problems])
 
-    from dask.distributed import Client, LocalCluster, as_completed  # optional at import: only sweeps need it
+    from dask.distributed import Client, as_completed  # optional at import: only sweeps need it
 
     out_dir = Path(out_dir)
     (out_dir / "cases").mkdir(parents=True, exist_ok=True)
@@ -416,10 +417,7 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
     csv_path = out_dir / "sweep.csv"
     started = time.perf_counter()
     if missing:
-        cluster = None
-        if scheduler is None:
-            with _interrupts_ignored():  # the worker processes inherit it: Ctrl-C is this process' to handle
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = None if scheduler is not None else local_cluster(workers)
         client = Client(scheduler or cluster)
         try:
             if progress:
@@ -465,6 +463,19 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
     rows = [done[case.key()] for case in cases]
     _write_csv(csv_path, columns, rows)
     return rows
+
+
+def local_cluster(workers=None):
+    """A local Dask cluster, one worker process per core (or ``workers``), for :func:`run_sweep` -- or
+    for several of them (pass its ``scheduler_address``); close it when done.
+
+    Its workers ignore SIGINT: a Ctrl-C in a terminal reaches the whole process group, and only this
+    process should handle it (it stops the cluster).
+    """
+    from dask.distributed import LocalCluster  # optional at import: only sweeps need it
+
+    with _interrupts_ignored():  # the worker processes inherit it
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
 
 
 @contextlib.contextmanager
