@@ -26,6 +26,7 @@ import hashlib
 import json
 import logging
 import math
+import os
 import signal
 import sys
 import threading
@@ -470,12 +471,20 @@ def local_cluster(workers=None):
     for several of them (pass its ``scheduler_address``); close it when done.
 
     Its workers ignore SIGINT: a Ctrl-C in a terminal reaches the whole process group, and only this
-    process should handle it (it stops the cluster).
+    process should handle it (it stops the cluster). This process' environment is left as it was:
+    distributed sets its workers' variables (MALLOC_TRIM_THRESHOLD_, OMP_NUM_THREADS, PYTHONHASHSEED,
+    ...) in it before it spawns them, and every later subprocess would inherit them -- with
+    MALLOC_TRIM_THRESHOLD_=65536, ``fmpy simulate PlanarArm.fmu`` aborts ("corrupted double-linked list").
     """
     from dask.distributed import LocalCluster  # optional at import: only sweeps need it
 
-    with _interrupts_ignored():  # the worker processes inherit it
-        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    environment = dict(os.environ)
+    try:
+        with _interrupts_ignored():  # the worker processes inherit it
+            return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    finally:
+        os.environ.clear()
+        os.environ.update(environment)
 
 
 @contextlib.contextmanager

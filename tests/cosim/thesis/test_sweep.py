@@ -3,6 +3,7 @@ Dask scheduler with workers started here on loopback."""
 import hashlib
 import json
 import math
+import os
 import shutil
 import socket
 import subprocess
@@ -18,7 +19,16 @@ from cosim.thesis.experiments import simulate_case
 from cosim.thesis.metrics import table_v8_record
 from cosim.fmi.identity import FmuFileError
 from cosim.thesis.stored import ResultFileWarning
-from cosim.thesis.sweep import SweepCase, SweepError, grid_size, parse_values, run_sweep, sweep_cases, sweep_row
+from cosim.thesis.sweep import (
+    SweepCase,
+    SweepError,
+    grid_size,
+    local_cluster,
+    parse_values,
+    run_sweep,
+    sweep_cases,
+    sweep_row,
+)
 
 STOP = 3.0  # s: long enough for the transient's metrics to differ between cases, short for the tests
 
@@ -166,10 +176,9 @@ def test_a_scheduler_and_workers_on_loopback_give_the_local_numbers(fmu_paths, t
 
 @pytest.fixture(scope="module")
 def scheduler():
-    """One local Dask cluster (one worker process) for the storage tests."""
-    from dask.distributed import LocalCluster
-
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    """One local Dask cluster (one worker process) for the storage tests (local_cluster: this process'
+    environment stays as it was)."""
+    with local_cluster(1) as cluster:
         yield cluster.scheduler_address
 
 
@@ -282,3 +291,12 @@ def test_a_broken_fmu_is_refused_before_any_case_runs(fmu_paths, tmp_path):
     (fmu_dir / "PlanarArm.fmu").write_bytes(b"not a zip")
     with pytest.raises(FmuFileError, match="PlanarArm.fmu: not a readable FMU archive"):
         run_sweep(sweep_cases(), tmp_path / "out", fmu_dir, progress=False)
+
+
+def test_a_local_cluster_leaves_this_process_environment_as_it_was():
+    """distributed sets its workers' variables in the spawning process (MALLOC_TRIM_THRESHOLD_ among them,
+    with which a later ``fmpy simulate PlanarArm.fmu`` subprocess aborts); local_cluster undoes that."""
+    before = dict(os.environ)
+    with local_cluster(1):
+        assert dict(os.environ) == before
+    assert dict(os.environ) == before
