@@ -310,3 +310,111 @@ def identity_residual_effect(compensator, values, variable_scale=1.0):
         size = gamma(3 * unknowns) * np.max(scale) * sum(abs(v) ** k for k in range(scale.shape[0]))
         bound.append(np.sum(np.abs(inverse)) * size)
     return np.array(effect), np.array(bound)
+
+
+def modal_gramians(poles, B, C):
+    """The Gramians of the diagonal realisation ``(diag(poles), B, C)`` by scipy's
+    ``solve_continuous_lyapunov``, and a bound on each entry's error.
+
+    A posteriori: the Lyapunov operator of a diagonal A acts entry by entry, ``(A W + W A^H)_jk =
+    (l_j + conj(l_k)) W_jk``, so an entry's error is the residual's entry over ``|l_j + conj(l_k)|``;
+    the residual ``A W + W A^H + B B^H`` is evaluated with its own rounding, ``gamma(3) (|A||W| +
+    |W||A^H| + |B||B^H|)``, added.
+
+    Returns
+    -------
+    Wc, Wo, Wc_error, Wo_error : numpy.ndarray
+        The Gramians (``A Wc + Wc A^H + B B^H = 0``, ``A^H Wo + Wo A + C^H C = 0``) and the entrywise bounds.
+    """
+    poles = np.asarray(poles, dtype=complex)
+    A = np.diag(poles)
+    B, C = np.asarray(B, dtype=complex), np.asarray(C, dtype=complex)
+    separation = np.abs(poles[:, None] + poles.conj()[None, :])
+    results = []
+    for matrix, forcing in ((A, B @ B.conj().T), (A.conj().T, C.conj().T @ C)):
+        W = scipy.linalg.solve_continuous_lyapunov(matrix, -forcing)
+        residual = matrix @ W + W @ matrix.conj().T + forcing
+        rounding = gamma(3) * (np.abs(matrix) @ np.abs(W) + np.abs(W) @ np.abs(matrix.conj().T) + np.abs(forcing))
+        results.append((W, (np.abs(residual) + rounding) / separation))  # |l_j + conj(l_k)| for both
+    (Wc, Wc_error), (Wo, Wo_error) = results
+    return Wc, Wo, Wc_error, Wo_error
+
+
+def hankel_values_from_gramians(Wc, Wo, Wc_error, Wo_error):
+    """Hankel singular values from two Hermitian Gramians, and a bound on each one's error.
+
+    sigma_i^2 are the eigenvalues of the Hermitian ``M = L^H Wc L`` with ``Wo = L L^H`` (Cholesky),
+    by ``eigvalsh``. Weyl's inequality bounds what moves them: the Gramians' own errors
+    (``||Wo|| ||dWc|| + ||Wc|| ||dWo||``, the Frobenius norm of the entrywise bounds), Cholesky's
+    backward error ``|F| <= gamma(n + 1) |L||L^H|`` (Higham, Thm. 10.3) seen through Wc, the rounding
+    of the product, ``gamma(2n) |L^H||Wc||L|``, and eigvalsh's backward error ``n gamma(n) ||M||``.
+    From ``|s^2 - t^2| <= d``: ``|s - t| <= min(sqrt(d), d / s)``. The Gramians' errors are entrywise
+    bounds (arrays) or bounds on their Frobenius norms (numbers).
+
+    Returns
+    -------
+    values, bounds : numpy.ndarray
+        Largest first.
+    """
+    n = Wc.shape[0]
+    Wc_error, Wo_error = (np.linalg.norm(e) if np.ndim(e) else float(e) for e in (Wc_error, Wo_error))
+    L = np.linalg.cholesky(Wo)
+    M = L.conj().T @ Wc @ L
+    squares = np.sort(np.linalg.eigvalsh(0.5 * (M + M.conj().T)))[::-1]
+    absolute_L = np.abs(L)
+    d = (np.linalg.norm(Wo, 2) * Wc_error + np.linalg.norm(Wc, 2) * Wo_error
+         + np.linalg.norm(Wc, 2) * gamma(n + 1) * np.linalg.norm(absolute_L @ absolute_L.T, 2)
+         + gamma(2 * n) * np.linalg.norm(absolute_L.T @ np.abs(Wc) @ absolute_L, 2)
+         + n * gamma(n) * np.linalg.norm(M, 2))
+    values = np.sqrt(np.maximum(squares, 0.0))
+    with np.errstate(divide="ignore"):
+        bounds = np.minimum(np.sqrt(d), np.where(values > 0, d / values, np.inf))
+    return values, bounds
+
+
+def square_root_rounding(A, B, C):
+    """First-order absolute rounding of Hankel singular values computed by the square-root method
+    (SLICOT AB09AD: the singular values of ``S_o^T S_c``, S the Cholesky factors of the Gramians):
+    ``n gamma(n) ||S_o|| ||S_c|| = n gamma(n) sqrt(||Wo|| ||Wc||)``, the Gramians' norms from scipy."""
+    A, B, C = (np.asarray(x, dtype=float) for x in (A, B, C))
+    n = A.shape[0]
+    Wc = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
+    Wo = scipy.linalg.solve_continuous_lyapunov(A.T, -C.T @ C)
+    return n * gamma(n) * math.sqrt(np.linalg.norm(Wc, 2) * np.linalg.norm(Wo, 2))
+
+
+def gramians(A, B, C):
+    """The Gramians of a stable real ``(A, B, C)`` by scipy's ``solve_continuous_lyapunov``, and bounds
+    on their errors' Frobenius norms.
+
+    A posteriori: ``||W - W_exact||_F <= ||residual||_F / sep`` with ``sep = sigma_min(I (x) A + A (x) I)``,
+    the smallest singular value of the Lyapunov operator (Higham, Sec. 16.2), the residual evaluated
+    with its own rounding ``gamma(n + 1) (2 |A||W| + |B||B^T|)`` added.
+
+    Returns
+    -------
+    Wc, Wo : numpy.ndarray
+    Wc_error, Wo_error : float
+    """
+    A, B, C = (np.asarray(x, dtype=float) for x in (A, B, C))
+    n = A.shape[0]
+    results = []
+    for matrix, forcing in ((A, B @ B.T), (A.T, C.T @ C)):
+        W = scipy.linalg.solve_continuous_lyapunov(matrix, -forcing)
+        operator = np.kron(np.eye(n), matrix) + np.kron(matrix, np.eye(n))
+        separation = np.linalg.svd(operator, compute_uv=False)[-1]
+        residual = matrix @ W + W @ matrix.T + forcing
+        rounding = gamma(n + 1) * (2 * np.abs(matrix) @ np.abs(W) + np.abs(forcing))
+        results.append((W, (np.linalg.norm(residual) + np.linalg.norm(rounding)) / separation))
+    (Wc, Wc_error), (Wo, Wo_error) = results
+    return Wc, Wo, Wc_error, Wo_error
+
+
+def balancing_condition(Wc, values):
+    """An upper bound on the condition number of the balancing transformation T of a realisation with
+    controllability Gramian ``Wc`` and Hankel singular values ``values``: with ``Wc = R^T R`` and
+    ``R Wo R^T = U Sigma^2 U^T``, ``T^-1 = R^T U Sigma^-1/2``, so ``kappa(T) <= sqrt(sigma_1 / sigma_n)
+    sqrt(kappa(Wc))``. A backward-stable balancing returns a realisation balanced up to a relative
+    perturbation of about ``n gamma(n) kappa(T)``."""
+    values = np.asarray(values, dtype=float)
+    return math.sqrt(math.sqrt(values.max() / values.min()) * np.linalg.cond(Wc))
