@@ -40,7 +40,8 @@ MODULES = [
     "cosim.thesis.signals",
     "cosim.thesis.metrics",
     "cosim.thesis.sweep",
-    "cosim.thesis.conclusions",
+    "cosim.thesis.conclusions_tables",
+    "cosim.thesis.threshold_search",
 ]
 
 

@@ -10,7 +10,10 @@
 * :mod:`~cosim.thesis.sweep`, :mod:`~cosim.thesis.studies` -- sweeps on Dask, the envelope and payload
   studies;
 * :mod:`~cosim.thesis.conclusions` -- ``armcosim conclusions``: Chapter VI's open questions (the
-  fourth-order approximation, the holding torque and the ramp that stop the slip);
+  fourth-order approximation, the holding torque and the ramp that stop the slip), with
+  :mod:`~cosim.thesis.conclusions_tables` (what each answer is computed from),
+  :mod:`~cosim.thesis.threshold_search` (the bisections, batched on the sweep engine) and
+  :mod:`~cosim.thesis.conclusions_report` (``conclusions.md`` from the tables);
 * :mod:`~cosim.thesis.native` -- the digital controller exported as a native C FMU.
 
 Imports point down: to ``cosim.analysis``, ``cosim.fmi``, ``plant_fmu``, ``controller_fmu``.
