@@ -136,7 +136,8 @@ def conclusions(out_dir, fmu_dir, scheduler=None, workers=None, rows=TABLE_V8_CA
     Returns
     -------
     dict
-        ``reduced``, ``remedies``, ``design_rows`` (the tables) and ``elapsed`` [s].
+        ``reduced``, ``remedies``, ``design_rows`` (the tables), ``elapsed`` [s], ``cases`` (sweep cases
+        the study needed) and ``reused`` (how many of them an earlier run on ``out_dir`` had stored).
 
     Raises
     ------
@@ -166,13 +167,21 @@ def conclusions(out_dir, fmu_dir, scheduler=None, workers=None, rows=TABLE_V8_CA
     evaluated = []
     swept = {"theta2", "step1", "ramp", "tau_max", "design_order"}
 
-    def run(cases, retry=retry_failed):
+    cases_dir = out_dir / "sweep" / "cases"
+    stored_before = {path.name: path.stat().st_mtime_ns for path in cases_dir.glob("*.json")}  # an earlier run's
+    reused = set()
+
+    def run(cases, retry=retry_failed, report=progress):
         evaluated.extend(cases)
         found = run_sweep(cases, out_dir / "sweep", fmu_dir, swept=swept, scheduler=address, progress=False,
                           stop_time=stop_time, retry_failed=retry)
-        if progress:
-            print(f"  {len(cases)} cases done ({len(dict.fromkeys(evaluated))} in all, "
-                  f"{time.perf_counter() - started:.0f} s)", flush=True)
+        keys = list(dict.fromkeys(case.key() for case in cases))
+        kept = [key for key in keys if f"{key}.json" in stored_before
+                and (cases_dir / f"{key}.json").stat().st_mtime_ns == stored_before[f"{key}.json"]]
+        reused.update(kept)
+        if report:
+            print(f"  {len(keys)} cases done, {len(kept)} of them stored by an earlier run and reused "
+                  f"({len(dict.fromkeys(evaluated))} in all, {time.perf_counter() - started:.0f} s)", flush=True)
         return found
 
     try:
@@ -213,7 +222,7 @@ def conclusions(out_dir, fmu_dir, scheduler=None, workers=None, rows=TABLE_V8_CA
         results = run_searches(searches, make_case, run_with_extra)
         run_with_extra([])  # (if no search ran)
         design_rows = {row: {"sixth": base[row], "fourth": by_key[fourth_cases[row].key()]} for row in rows}
-        run(list(dict.fromkeys(evaluated)), retry=False)  # sweep.csv of every case (nothing left to compute)
+        run(list(dict.fromkeys(evaluated)), retry=False, report=False)  # sweep.csv of every case (nothing to compute)
         runs = {pair: future.result() for pair, future in futures.items()}
     except KeyboardInterrupt:  # every finished case is stored; what the stopping cluster logs is no news
         logging.getLogger("distributed").setLevel(logging.CRITICAL)
@@ -245,4 +254,5 @@ def conclusions(out_dir, fmu_dir, scheduler=None, workers=None, rows=TABLE_V8_CA
     facts = {"stop_time": stop_time, "elapsed": elapsed, "cases": len(dict.fromkeys(evaluated)), "printed": printed,
              "ramp_printed": {"duration": THESIS_RAMP_TIME, "angle": float(quoted["value"])} if quoted else None}
     (out_dir / "conclusions.md").write_text(report_text(reduced, design_study, design_rows, remedies, facts))
-    return {"reduced": reduced, "remedies": remedies, "design_rows": design_rows, "elapsed": elapsed}
+    return {"reduced": reduced, "remedies": remedies, "design_rows": design_rows, "elapsed": elapsed,
+            "cases": facts["cases"], "reused": len(reused)}

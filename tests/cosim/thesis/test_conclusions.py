@@ -148,8 +148,10 @@ def test_a_rerun_computes_nothing_and_writes_the_same_tables(answered, tmp_path)
     cases = sorted((out / "sweep" / "cases").glob("*.json"))
     before = {path: path.stat().st_mtime_ns for path in cases}
     tables = {name: (out / name).read_text() for name in ("reduced_order.csv", "slip_remedies.csv")}
-    study.conclusions(out, answered["fmu_dir"], workers=1, rows=(ROW,), pole_pairs=(PAIR,), stop_time=STOP,
-                      progress=False)
+    again = study.conclusions(out, answered["fmu_dir"], workers=1, rows=(ROW,), pole_pairs=(PAIR,), stop_time=STOP,
+                              progress=False)
+    assert again["reused"] == again["cases"] == len(cases)
+    assert answered["result"]["reused"] == 0
     assert sorted((out / "sweep" / "cases").glob("*.json")) == cases
     assert {path: path.stat().st_mtime_ns for path in cases} == before
     assert {name: (out / name).read_text() for name in tables} == tables
