@@ -105,7 +105,8 @@ def hankel_singular_values(system):
     """The Hankel singular values of a stable, minimal system, largest first.
 
     SLICOT's square-root method (AB09AD, balancing from the Cholesky factors of the Gramians), not
-    ``control.hsvd``'s product of Gramians, whose small values lose accuracy (module docstring).
+    ``control.hsvd``'s product of Gramians, whose small values lose accuracy (module docstring), on
+    the realisation scaled by powers of 2 towards balance first (exact; less rounding).
 
     Parameters
     ----------
@@ -132,9 +133,23 @@ def hankel_singular_values(system):
     A, B, C = (np.asarray(x, dtype=float) for x in (system.A, system.B, system.C))
     if np.any(np.linalg.eigvals(A).real >= 0):
         raise InputError("the Hankel singular values need a stable system; a pole has Re(s) >= 0")
+    A, B, C = _diagonally_balanced(A, B, C)
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     values = ab09ad("C", "B", "N", n, m, p, A, B, C, nr=n, tol=0.0)[-1]
     return np.sort(np.asarray(values, dtype=float))[::-1]
+
+
+def _diagonally_balanced(A, B, C):
+    """``(D^-1 A D, D^-1 B, C D)`` with D a diagonal of powers of 2 (exact: the same system) that makes
+    the Gramians' diagonals of one size. The square-root method's rounding grows with ``||S_o|| ||S_c||``
+    (S the Gramians' Cholesky factors), least for a balanced realisation; ``minreal``'s is far from one
+    (at -9000/-8000: ||Wc|| = 8e5, ||Wo|| = 8e-3), and under some BLAS kernels its smallest values came
+    out 4e-11 off a 50-digit computation where the balanced one's are within 5e-12."""
+    Wc = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
+    Wo = scipy.linalg.solve_continuous_lyapunov(A.T, -C.T @ C)
+    ratio = np.abs(np.diag(Wc)) / np.maximum(np.abs(np.diag(Wo)), np.finfo(float).tiny)
+    D = 2.0 ** np.round(0.25 * np.log2(np.maximum(ratio, np.finfo(float).tiny)))
+    return A * D[None, :] / D[:, None], B / D[:, None], C * D[None, :]
 
 
 def reduce_loop(system, order, method="matchdc"):

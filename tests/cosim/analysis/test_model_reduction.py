@@ -156,8 +156,11 @@ def distance_to_the_decoupled_loop(loop, pair):
 
 
 def hankel_singular_value_tolerances(loop, pair):
-    """The bound on |ours - the decoupled loop's exact values|: the Hankel-norm distance and our rounding."""
-    return distance_to_the_decoupled_loop(loop, pair) + square_root_rounding(loop.A, loop.B, loop.C)
+    """The bound on |ours - the decoupled loop's exact values|: the Hankel-norm distance and our rounding
+    (first order: ``n gamma(n) ||S_o|| ||S_c||`` of the realisation SLICOT is given)."""
+    # our square-root computation works on the realisation scaled by powers of 2 towards balance
+    return distance_to_the_decoupled_loop(loop, pair) + square_root_rounding(*_power_of_two_balanced(loop.A, loop.B,
+                                                                                                    loop.C))
 
 
 def _loop(pair):
