@@ -8,6 +8,8 @@ from controller_fmu import InvalidPoleSetError, InvalidSystemError, THESIS_OBSER
 from controller_fmu.reduced_order import REDUCED_POLES, fourth_order_design, fourth_order_model, modal_truncation
 from plant_fmu.linearization import linearize
 
+from ..error_bounds import assert_eigenvalues, gamma, solve_error_bound
+
 THETA2 = (0.0, 30.0, 90.0, 135.0, -45.0)  # the equilibria of Table V.8 [deg]
 
 
@@ -32,10 +34,21 @@ def test_truncation_removes_exactly_the_fast_modes_partial_fractions(theta2):
 
 @pytest.mark.parametrize("theta2", THETA2)
 def test_the_model_keeps_the_integrators_and_the_slow_elastic_pair(theta2):
+    """Each eigenvalue w of the reduced A (the Schur form's leading block) is an eigenvalue of A + E with
+    ||E|| within the backward errors of the real Schur form and its reordering (gamma(n) ||A|| each,
+    LAPACK gees and trsen) and of eig on the 4 x 4 block: sigma_min(A - w I), the smallest such E (to
+    the SVD's own gamma(n) ||A - w I||), is at most that; and the four are the slowest."""
     A = linearize(0.0, math.radians(theta2))[0]
-    slow = np.sort_complex(np.linalg.eigvals(A)[np.argsort(np.abs(np.linalg.eigvals(A)))[:4]])
+    magnitudes = np.sort(np.abs(np.linalg.eigvals(A)))
     reduced = fourth_order_model(0.0, math.radians(theta2))
-    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(reduced[0])), slow, atol=1e-8)
+    kept = np.linalg.eigvals(reduced[0])
+    n = A.shape[0]
+    allowed = (2 * gamma(n) * (np.linalg.norm(A, 2) + np.linalg.norm(np.abs(A), 2))
+               + gamma(4) * (np.linalg.norm(reduced[0], 2) + np.linalg.norm(np.abs(reduced[0]), 2)))
+    for w in kept:
+        shifted = A - w * np.eye(n)
+        assert np.linalg.svd(shifted, compute_uv=False)[-1] <= allowed + gamma(n) * np.linalg.norm(shifted, 2)
+    assert np.all(np.abs(kept) < 0.5 * (magnitudes[3] + magnitudes[4]))
     assert np.array_equal(reduced[3], np.zeros((2, 2)))  # truncation: strictly proper, as the arm
 
 
@@ -44,9 +57,10 @@ def test_the_design_places_its_poles_on_the_model_and_keeps_the_arm_stable(theta
     design = fourth_order_design(math.radians(theta2))
     model = fourth_order_model(0.0, math.radians(theta2))
     A, B, C, D = design.compensator.closed_loop_system(*model)
-    expected = np.sort_complex(np.concatenate([REDUCED_POLES, THESIS_OBSERVER_POLES]).astype(complex))
-    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A)), expected, atol=1e-6)
-    np.testing.assert_allclose(C @ np.linalg.solve(-A, B) + D, np.eye(2), atol=1e-8)  # unit DC gain
+    # the poles within their conditioning (tests/error_bounds.py), the DC gain within LU's rounding
+    assert_eigenvalues(A, np.concatenate([REDUCED_POLES, THESIS_OBSERVER_POLES]).astype(complex))
+    gain, bound = solve_error_bound(-A, B, C)
+    assert np.all(np.abs(gain + D - np.eye(2)) <= bound)  # unit DC gain
     # Figure IV.1's structure: four states, inputs [u, y], no direct u path
     Ac, Bc, Cc, Dc = design.compensator.state_space()
     assert Ac.shape == (4, 4) and Bc.shape == (4, 4) and not np.any(Dc[:, :2])
