@@ -473,8 +473,9 @@ def local_cluster(workers=None):
     Its workers ignore SIGINT: a Ctrl-C in a terminal reaches the whole process group, and only this
     process should handle it (it stops the cluster). This process' environment is left as it was:
     distributed sets its workers' variables (MALLOC_TRIM_THRESHOLD_, OMP_NUM_THREADS, PYTHONHASHSEED,
-    ...) in it before it spawns them, and every later subprocess would inherit them -- with
-    MALLOC_TRIM_THRESHOLD_=65536, ``fmpy simulate PlanarArm.fmu`` aborts ("corrupted double-linked list").
+    ...) in it before it spawns them, and every later subprocess would inherit them (a BLAS limited to
+    one thread, another allocator policy: MALLOC_TRIM_THRESHOLD_=65536 is what made pythonfmu 0.7.0's
+    exit-time heap corruption, worked around in armcosim_pythonfmu_workarounds, show in ``fmpy simulate``).
     """
     from dask.distributed import LocalCluster  # optional at import: only sweeps need it
 

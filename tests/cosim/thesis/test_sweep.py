@@ -294,8 +294,8 @@ def test_a_broken_fmu_is_refused_before_any_case_runs(fmu_paths, tmp_path):
 
 
 def test_a_local_cluster_leaves_this_process_environment_as_it_was():
-    """distributed sets its workers' variables in the spawning process (MALLOC_TRIM_THRESHOLD_ among them,
-    with which a later ``fmpy simulate PlanarArm.fmu`` subprocess aborts); local_cluster undoes that."""
+    """distributed sets its workers' variables in the spawning process (MALLOC_TRIM_THRESHOLD_,
+    OMP_NUM_THREADS, ...), which every later subprocess would inherit; local_cluster undoes that."""
     before = dict(os.environ)
     with local_cluster(1):
         assert dict(os.environ) == before
