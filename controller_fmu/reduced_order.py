@@ -184,4 +184,5 @@ def fourth_order_design(theta2_eq, poles=REDUCED_POLES, observer_poles=THESIS_OB
     poles = validate_pole_set(poles, 4, name="poles")
     model = fourth_order_model(0.0, theta2_eq, params.replace(kv=kv))
     compensator = place(*model, poles, observer_poles)  # nu = 3: four roots of |Q(s)|, four states
-    return ManipulatorDesign(float(theta2_eq), kv, linear_coefficients(theta2_eq, params), compensator, poles)
+    return ManipulatorDesign(theta2_eq=float(theta2_eq), kv=kv, coefficients=linear_coefficients(theta2_eq, params),
+                             compensator=compensator, poles=poles)

@@ -106,8 +106,9 @@ def pole_set(real_poles):
 def reduced_order_case(real_poles, comm_step):
     """The nonlinear 10 deg step of the loop with these real poles (for :func:`run_case`)."""
     name = f"reduced_order_{-real_poles[0]:g}_{-real_poles[1]:g}_nonlinear"
-    return Case(name, (0.0, 0.0), "step", (REDUCED_STEP_DEG, REDUCED_STEP_DEG), "nonlinear",
-                stop_time=REDUCED_STOP_TIME, poles=pole_set(real_poles), comm_step=comm_step, reference=False)
+    return Case(name, theta0_deg=(0.0, 0.0), kind="step", delta_deg=(REDUCED_STEP_DEG, REDUCED_STEP_DEG),
+                plant="nonlinear", stop_time=REDUCED_STOP_TIME, poles=pole_set(real_poles), comm_step=comm_step,
+                reference=False)
 
 
 def reduced_order_rows(runs, pole_pairs=REAL_POLE_PAIRS):

@@ -80,8 +80,8 @@ def test_the_remedy_parameters_are_case_settings(fmu_paths):
     assert len(keys) == 5
     case = SweepCase(0.0, 0.0, 30.0, 30.0, ramp=0.4, tau_max=8.6, linear=False)
     row = sweep_row(case, fmu_dir, STOP)
-    nonlinear = simulate_case(Case("c", (0.0, 0.0), "ramp", (30.0, 30.0), "nonlinear", stop_time=STOP, duration=0.4,
-                                   tau_max=8.6), fmu_dir)
+    nonlinear = simulate_case(Case("c", theta0_deg=(0.0, 0.0), kind="ramp", delta_deg=(30.0, 30.0), plant="nonlinear",
+                                   stop_time=STOP, duration=0.4, tau_max=8.6), fmu_dir)
     expected = table_v8_record(nonlinear, nonlinear, (0.0, 0.0), (math.radians(30.0),) * 2)
     assert {name: row[name] for name in ("nl_po", "nl_st", "slip", "max_tau", "max_dtheta_e")} == \
         {name: expected[name] for name in ("nl_po", "nl_st", "slip", "max_tau", "max_dtheta_e")}
