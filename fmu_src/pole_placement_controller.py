@@ -25,62 +25,14 @@ from operator import mul
 import numpy as np
 
 import armcosim_controller_common as common
+import armcosim_controller_variables as table
 import armcosim_fmi_support as fmi
 import armcosim_fmu_state as fmu_state
-import armcosim_model_description as md
 from controller_fmu import manipulator_design
 from controller_fmu.discretization import polynomial_hold_discretization
 from controller_fmu.input_history import InputHistory
 from controller_fmu.reduced_order import fourth_order_design
 from controller_fmu.step_map_cache import StepMapCache
-
-
-def _sigma_text(k):
-    # Eq. IV.2.10: C1 sigma0..3, C2 4..7, C3 8..12, C4 13..17, C5 18..21, C6 22..25, C7 26..30, C8 31..35
-    for j, (first, last, path) in enumerate(
-        (
-            (0, 3, "u1 -> u1"), (4, 7, "u2 -> u1"), (8, 12, "y1 -> u1"), (13, 17, "y2 -> u1"),
-            (18, 21, "u2 -> u2"), (22, 25, "u1 -> u2"), (26, 30, "y2 -> u2"), (31, 35, "y1 -> u2"),
-        ),
-        start=1,
-    ):
-        if first <= k <= last:
-            return (f"coefficient of s^{k - first} in the numerator of C{j}(s) (path {path}) over "
-                    f"|Q(s)| (Eq. IV.2.10)")
-    raise ValueError(k)
-
-
-def _variables():
-    law = "u = G (v - theta_eq) + Q^-1(s)[K(s) u + H(s) y] (Eq. IV.2.5)"
-    design_inputs = common.DESIGN_INPUTS + ("design_order",)
-    variables = common.interface_variables(law, depends_on=common.INPUTS,
-                                           initial_depends_on=common.INPUTS + ("theta1_eq",) + design_inputs)
-    variables += common.design_variables()
-    variables.append(md.integer_parameter(
-        "design_order", 6,
-        "the arm model the compensator is designed on: 6 the linearisation (Ch. IV's decoupled design, "
-        "poles p1..p6); 4 the linearisation without its fast elastic mode (controller_fmu.reduced_order: "
-        "poles p1, p2, p4, p5, the real p3, p6 placed at infinity; obs1..obs4 as for 6)",
-        min=4, max=6))
-    variables.append(md.integer_parameter(
-        "input_extrapolation_order", 0,
-        "how y1, y2 are applied over a communication step: 0 held, 1 linear, 2 quadratic extrapolation "
-        "through the last 2 or 3 communication points",
-        min=0, max=2))
-    variables.append(md.integer_parameter(
-        "u_path_extrapolation_order", 0,
-        "what the K(s)u path assumes the plant does with u over a step: 0 held, 1 linear, 2 quadratic "
-        "extrapolation of this FMU's own outputs; must equal the plant's input_extrapolation_order",
-        min=0, max=2))
-    variables += common.gain_variables(design_inputs)
-    for k in range(36):
-        variables.append(md.calculated_parameter(f"sigma{k}", None, f"sigma{k}: " + _sigma_text(k),
-                                                 initial_depends_on=design_inputs))
-    for k in range(4):
-        variables.append(md.calculated_parameter(
-            f"q{k}", None, f"coefficient of s^{k} in |Q(s)| = s^4 + q3 s^3 + q2 s^2 + q1 s + q0 (Eq. IV.1.11)",
-            initial_depends_on=common.OBS_NAMES))
-    return variables
 
 
 class PolePlacementController(fmi.CosimSlave):
@@ -95,7 +47,7 @@ class PolePlacementController(fmi.CosimSlave):
         "input_extrapolation_order = 1 and u_path_extrapolation_order = 0 and use steps of 0.1 ms or "
         "less. For plain held-input coupling at ordinary rates use DigitalPolePlacementController."
     )
-    VARIABLES = _variables()
+    VARIABLES = table.pole_placement_controller_variables()
     WATCHED_READS = ("u1", "u2")
     DEFAULT_EXPERIMENT = (0.0, 6.0, 2.5e-4)
 

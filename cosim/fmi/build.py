@@ -32,6 +32,7 @@ import numpy as np
 from pythonfmu import FmuBuilder
 
 from fmu_src import armcosim_arm_variables
+from fmu_src import armcosim_controller_variables as controller_variables
 from fmu_src import armcosim_model_description as description_writer
 from fmu_src import discrete_controller_variables as controller_table
 from fmu_src.discrete_controller_variables import ReadOnlyValue
@@ -52,6 +53,8 @@ __all__ = [
     "ReadOnlyValue",
     "parameter_names",
     "write_discrete_controller_fmu",
+    "CONTINUOUS_MODEL_IDENTIFIER",
+    "write_pole_placement_controller_fmu",
 ]
 
 # the installed (or checked-out) top level that holds plant_fmu, controller_fmu and fmu_src
@@ -62,8 +65,10 @@ _FMU_SRC = _REPO / "fmu_src"
 _FMUS = {
     "PlanarArm": ("planar_arm.py", ("armcosim_arm_common.py", "armcosim_arm_variables.py")),
     "PlanarArmLinear": ("planar_arm_linear.py", ("armcosim_arm_common.py", "armcosim_arm_variables.py")),
-    "PolePlacementController": ("pole_placement_controller.py", ("armcosim_controller_common.py",)),
-    "DigitalPolePlacementController": ("digital_pole_placement_controller.py", ("armcosim_controller_common.py",)),
+    "PolePlacementController": ("pole_placement_controller.py", ("armcosim_controller_common.py",
+                                                                  "armcosim_controller_variables.py")),
+    "DigitalPolePlacementController": ("digital_pole_placement_controller.py", ("armcosim_controller_common.py",
+                                                                                "armcosim_controller_variables.py")),
 }
 FMU_NAMES = tuple(_FMUS)
 
@@ -148,6 +153,10 @@ def build_fmus(out_dir, which=None):
     return built
 
 
+#: The exact discretisation of a polynomial input hold (and the input history), shared by the native
+#: models that integrate a linear system exactly.
+EXACT_HOLD_SOURCES = ("exact_hold.c", "exact_hold.h")
+
 #: The native C FMUs of the arm: name -> (model file in fmu_src/c, its variable table and texts).
 _NATIVE_FMUS = {
     "PlanarArmC": dict(
@@ -161,12 +170,25 @@ _NATIVE_FMUS = {
         number_of_event_indicators=4,
         model_constants=armcosim_arm_variables.PLANAR_ARM_C_CONSTANTS,
     ),
+    "PlanarArmLinearC": dict(
+        model_source="planar_arm_linear.c",
+        model_sources=EXACT_HOLD_SOURCES,
+        variables=armcosim_arm_variables.plant_variables,
+        description=(
+            "Two-link planar arm with stepper drives linearised at its initial angles (Doustmohammadi 1991, "
+            "Eqs. II.3.6-II.3.12), native C: PlanarArmLinear's variables, parameters and equations, "
+            "integrated exactly per communication step for the held or extrapolated input "
+            "(input_extrapolation_order). Bad values return fmi2Error with a logged message."),
+        log_categories=armcosim_arm_variables.PLANAR_ARM_C_LOG_CATEGORIES[:2],
+        default_experiment=armcosim_arm_variables.DEFAULT_EXPERIMENT,
+        model_constants=armcosim_arm_variables.PLANAR_ARM_C_CONSTANTS,
+    ),
 }
 NATIVE_FMU_NAMES = tuple(_NATIVE_FMUS)
 
 
-def build_native_fmus(out_dir, platforms=None, compiler=None):
-    """Build the native C FMUs (PlanarArmC: Co-Simulation and Model Exchange) with the C layer.
+def build_native_fmus(out_dir, platforms=None, compiler=None, which=None, object_cache=None):
+    """Build the native C FMUs (PlanarArmC: Co-Simulation and Model Exchange; PlanarArmLinearC) with the C layer.
 
     Parameters
     ----------
@@ -176,6 +198,10 @@ def build_native_fmus(out_dir, platforms=None, compiler=None):
         Binaries to build, some of :data:`cosim.fmi.native_fmu.PLATFORMS` (default all).
     compiler : str, optional
         The system C compiler for this machine's platform (default ``$CC``, ``cc``, ...; Zig's without one).
+    which : iterable of str, optional
+        Some of :data:`NATIVE_FMU_NAMES` (default all).
+    object_cache : path-like, optional
+        Where compiled objects are kept between builds (:func:`cosim.fmi.native_fmu.write_native_fmu`).
 
     Returns
     -------
@@ -184,17 +210,25 @@ def build_native_fmus(out_dir, platforms=None, compiler=None):
 
     Raises
     ------
+    ValueError
+        For unknown FMU names.
     cosim.fmi.native_fmu.NativeFmuError, CompilerNotFoundError, CompilationError
         From the build.
     """
+    names = NATIVE_FMU_NAMES if which is None else tuple(which)
+    unknown = [n for n in names if n not in _NATIVE_FMUS]
+    if unknown:
+        raise ValueError(f"unknown native FMU name(s) {', '.join(map(repr, unknown))}; allowed: "
+                         f"{', '.join(NATIVE_FMU_NAMES)}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     built = {}
-    for name, spec in _NATIVE_FMUS.items():
+    for name in names:
+        spec = _NATIVE_FMUS[name]
         options = dict(spec)
         options["variables"] = options["variables"]()
         built[name] = write_native_fmu(out_dir / f"{name}.fmu", model_identifier=name, platforms=platforms,
-                                       compiler=compiler, **options)
+                                       compiler=compiler, object_cache=object_cache, **options)
         logger.info("built %s", built[name])
     return built
 
@@ -372,6 +406,7 @@ def write_discrete_controller_fmu(
     default_stop_time=1.0,
     compiler=None,
     platforms=None,
+    object_cache=None,
 ):
     """Write a native FMI 2.0 co-simulation FMU of ``s(k+1) = s(k) + T (A s(k) + B e(k))``, ``u = C s``.
 
@@ -410,6 +445,8 @@ def write_discrete_controller_fmu(
         The system C compiler (default: ``$CC``, ``cc``, ``gcc``, ``clang``).
     platforms : sequence of str, optional
         Some of :data:`PLATFORMS` (default all three).
+    object_cache : path-like, optional
+        Where compiled objects are kept between builds (:func:`cosim.fmi.native_fmu.write_native_fmu`).
 
     Returns
     -------
@@ -435,7 +472,8 @@ def write_discrete_controller_fmu(
     ...     names = zipfile.ZipFile(fmu).namelist()
     >>> names  # doctest: +NORMALIZE_WHITESPACE
     ['binaries/linux64/DigitalPolePlacementControllerC.so', 'modelDescription.xml',
-     'sources/discrete_controller.c', 'sources/fmi2_functions.c', 'sources/model.h', 'sources/model_config.h']
+     'sources/discrete_controller.c', 'sources/fmi2_functions.c', 'sources/model.h', 'sources/model_config.h',
+     'sources/model_config_values.c']
     """
     problems = []
     stop = _real("default_stop_time", default_stop_time, problems)
@@ -464,5 +502,61 @@ def write_discrete_controller_fmu(
     return write_native_fmu(
         path, model_identifier=model_identifier, model_source=C_SOURCE_NAME, variables=variables,
         description=description, log_categories=controller_table.LOG_CATEGORIES,
-        default_experiment=(0.0, stop, design.T), platforms=platforms, compiler=compiler,
+        default_experiment=(0.0, stop, design.T), platforms=platforms, compiler=compiler, object_cache=object_cache,
+    )
+
+
+# ---------------------------------------------------------------------------------- the native continuous controller
+
+CONTINUOUS_MODEL_IDENTIFIER = "PolePlacementControllerC"
+#: The continuous controller's model file and its helpers (package data of ``fmu_src``, under ``c/``).
+CONTINUOUS_C_SOURCES = ("pole_placement_controller.c",) + EXACT_HOLD_SOURCES
+
+
+def write_pole_placement_controller_fmu(path, design_values, calculated_values, realisation, description,
+                                        default_experiment=(0.0, 6.0, 2.5e-4), compiler=None, platforms=None,
+                                        object_cache=None):
+    """Write PolePlacementControllerC: the continuous compensator in C, its design frozen.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.fmu`` to write (its folder must exist; an existing file is replaced).
+    design_values, calculated_values, realisation
+        As :func:`fmu_src.armcosim_controller_variables.pole_placement_controller_c_variables`: the
+        design's parameters (constants of the FMU), G, the sigmas and |Q| (read-only values), and the
+        realisation ``Ac``, ``Bc``, ``U`` the C equations run.
+    description : str
+    default_experiment : (start, stop, step)
+    compiler, platforms, object_cache
+        As :func:`cosim.fmi.native_fmu.write_native_fmu`.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    InvalidControllerDataError
+        A value or matrix that is not finite, or of the wrong shape (every problem named).
+    cosim.fmi.native_fmu.NativeFmuError, CompilerNotFoundError, CompilationError
+        From the build.
+    """
+    problems = []
+    for name, value in {**design_values, **calculated_values}.items():
+        _real(name, value, problems)
+    matrices = {name: _matrix(name, realisation.get(name), problems) for name, _, _, _ in
+                controller_variables.REALISATION_NAMES}
+    if problems:
+        raise InvalidControllerDataError(problems)
+    try:
+        variables = controller_variables.pole_placement_controller_c_variables(design_values, calculated_values,
+                                                                               matrices)
+    except (KeyError, ValueError) as error:
+        raise InvalidControllerDataError(f"the design does not fit PolePlacementControllerC's table: {error}") from None
+    return write_native_fmu(
+        path, model_identifier=CONTINUOUS_MODEL_IDENTIFIER, model_source=CONTINUOUS_C_SOURCES[0],
+        model_sources=CONTINUOUS_C_SOURCES[1:], model_hooks=("reading_reals", "inputs_set"), variables=variables,
+        description=description, log_categories=controller_table.LOG_CATEGORIES[:2],
+        default_experiment=default_experiment, platforms=platforms, compiler=compiler, object_cache=object_cache,
     )

@@ -53,16 +53,19 @@ from .archive import write_zip_entries
 __all__ = [
     "LAYER_SOURCES",
     "CONFIG_HEADER_NAME",
+    "VALUES_SOURCE_NAME",
     "COMPILE_FLAGS",
     "PLATFORMS",
     "NativeFmuError",
     "CompilerNotFoundError",
     "CompilationError",
     "UnsupportedPlatformError",
+    "MODEL_HOOKS",
     "c_source_path",
     "find_c_compiler",
     "zig_compiler",
     "config_header",
+    "config_values",
     "check_platforms",
     "write_native_fmu",
     "universal_mach_o",
@@ -71,8 +74,9 @@ __all__ = [
 
 #: The FMI 2.0 layer and the model interface, in every native FMU's ``sources/``.
 LAYER_SOURCES = ("fmi2_functions.c", "model.h")
-#: The generated header, also under ``sources/``.
+#: The generated header and values, also under ``sources/``.
 CONFIG_HEADER_NAME = "model_config.h"
+VALUES_SOURCE_NAME = "model_config_values.c"
 #: Flags of every build (plus -fPIC and -s for ELF, the target for Zig, -I for fmpy's FMI 2.0 headers).
 COMPILE_FLAGS = ("-std=c99", "-O2", "-shared", "-fvisibility=hidden", "-ffp-contract=off", "-Wall", "-Wextra")
 
@@ -226,12 +230,17 @@ def _c_number(value):
     return repr(value)
 
 
+#: The optional calls of the C layer into a model (model.h): name -> the macro that enables it.
+MODEL_HOOKS = {"reading_reals": "MODEL_OBSERVES_READS", "inputs_set": "MODEL_OBSERVES_INPUTS"}
+
+
 def config_header(variables, guid, model_identifier, time_scale, co_simulation=True, model_exchange=False,
-                  number_of_states=0, number_of_event_indicators=0, model_constants=None):
+                  number_of_states=0, number_of_event_indicators=0, model_constants=None, model_hooks=()):
     """``model_config.h`` for a variable table: the model's view and (under ``MODEL_CONFIG_TABLES``) the layer's.
 
     ``model_constants`` (name -> number) become ``#define MODEL_<name>``: numbers the model's equations
-    share with the Python model (defined once there, written here).
+    share with the Python model (defined once there, written here). ``model_hooks`` (names of
+    :data:`MODEL_HOOKS`) switch on the layer's optional calls into the model.
 
     For each variable ``VR_<name>`` (value reference) and ``R_<name>`` / ``I_<name>`` / ``B_<name>``
     (storage slot in the Real, Integer or Boolean values); ``der(x)`` becomes ``der_x``. Entries
@@ -297,6 +306,9 @@ def config_header(variables, guid, model_identifier, time_scale, co_simulation=T
             problems.append(f"model constant {name!r}: not a C identifier")
             continue
         defines.append(f"#define MODEL_{name} {_c_number(value)}")
+    unknown_hooks = [name for name in model_hooks if name not in MODEL_HOOKS]
+    if unknown_hooks:
+        problems.append(f"model_hooks must be some of {', '.join(MODEL_HOOKS)}; got {', '.join(unknown_hooks)}")
     if problems:
         raise NativeFmuError(problems)
     lines = [
@@ -307,17 +319,20 @@ def config_header(variables, guid, model_identifier, time_scale, co_simulation=T
         "#define MODEL_CONFIG_H",
         "",
         f"#define MODEL_IDENTIFIER_STRING {_c_string(model_identifier)}",
-        f"#define MODEL_GUID {_c_string(guid)}",
+        f"/* the GUID and the start values are in {VALUES_SOURCE_NAME}: one compiled layer serves every FMU of",
+        " * this table whatever its values (a design frozen into constants) */",
+        "MODEL_INTERNAL extern const char MODEL_GUID[40];",
         f"#define MODEL_CO_SIMULATION {1 if co_simulation else 0}",
         f"#define MODEL_EXCHANGE {1 if model_exchange else 0}",
         f"#define NUMBER_OF_STATES {int(number_of_states)}",
         f"#define NUMBER_OF_EVENT_INDICATORS {int(number_of_event_indicators)}",
         "/* the time scale of the continuity check of fmi2DoStep: 1e-9 * max(|t|, this) */",
-        f"#define MODEL_TIME_SCALE {_c_number(time_scale)}",
+        "MODEL_INTERNAL extern const double MODEL_TIME_SCALE;",
         f"#define NUMBER_OF_VARIABLES {len(variables)}",
         f"#define NUMBER_OF_REALS {counters['Real']}",
         f"#define NUMBER_OF_INTEGERS {counters['Integer']}",
         f"#define NUMBER_OF_BOOLEANS {counters['Boolean']}",
+        *[f"#define {macro} {1 if name in model_hooks else 0}" for name, macro in MODEL_HOOKS.items()],
         "",
         *defines,
         "",
@@ -327,15 +342,35 @@ def config_header(variables, guid, model_identifier, time_scale, co_simulation=T
         *entries,
         "};",
     ]
+    for type_name, c_type in (("Real", "double"), ("Integer", "int32_t"), ("Boolean", "int32_t")):
+        lines.append(f"MODEL_INTERNAL extern const {c_type} {type_name.upper()}_START[{max(counters[type_name], 1)}];")
+    lines += ["#endif", "", "#endif", ""]
+    return "\n".join(lines)
+
+
+def config_values(variables, guid, model_identifier, time_scale):
+    """``model_config_values.c``: the GUID, the time scale of fmi2DoStep's continuity check and the start
+    values of every variable (see :func:`config_header`)."""
+    starts = {"Real": [], "Integer": [], "Boolean": []}
+    names = {"Real": [], "Integer": [], "Boolean": []}
+    for var in variables:
+        starts[var.type].append(var.start if var.start is not None else (var.value if var.value is not None else 0))
+        names[var.type].append(var.name)
+    lines = [
+        f"/* {VALUES_SOURCE_NAME} -- the GUID and start values of {model_identifier}.",
+        " * Generated by cosim.fmi.native_fmu (planar-arm-cosim) from the FMU's variable table; do not edit. */",
+        "#include \"model.h\"",
+        "",
+        f"const char MODEL_GUID[40] = {_c_string(guid)};",
+        f"const double MODEL_TIME_SCALE = {_c_number(time_scale)};",
+    ]
     for type_name, c_type, fmt in (("Real", "double", _c_number), ("Integer", "int32_t", lambda v: str(int(v))),
                                    ("Boolean", "int32_t", lambda v: "1" if v else "0")):
         values = starts[type_name]
-        names = [x.name for x in variables if x.type == type_name]
-        lines.append(f"static const {c_type} {type_name.upper()}_START[{max(len(values), 1)}] = {{")
-        lines += [f"    {fmt(v)}, /* {n} */" for v, n in zip(values, names)] or ["    0 /* none */"]
+        lines.append(f"const {c_type} {type_name.upper()}_START[{max(len(values), 1)}] = {{")
+        lines += [f"    {fmt(v)}, /* {n} */" for v, n in zip(values, names[type_name])] or ["    0 /* none */"]
         lines.append("};")
-    lines += ["#endif", "", "#endif", ""]
-    return "\n".join(lines)
+    return "\n".join(lines + [""])
 
 
 # ---------------------------------------------------------------------------------- compiling
@@ -352,14 +387,40 @@ def _run(command, cwd):
     return result
 
 
-def _compile_one(command, flags, sources, output, cwd):
-    full = list(command) + list(COMPILE_FLAGS) + list(flags) + [
-        f"-ffile-prefix-map={cwd}=.", "-I.", f"-I{_fmi_include_dir()}", "-o", output, *sources]
-    result = _run(full, cwd)
-    if result.returncode != 0 or not (cwd / output).is_file():
+def _checked(full, result, path):
+    if result.returncode != 0 or not path.is_file():
         raise CompilationError(full, result.stdout + result.stderr)
     if result.stderr.strip():  # the sources are warning-free under gcc and zig cc: a warning is a defect
         raise CompilationError(full, "warnings (the build treats them as errors):\n" + result.stderr)
+
+
+def _compile_one(command, flags, sources, output, cwd, object_cache=None):
+    """Compile each C file to an object (found in ``object_cache`` if built before from the same bytes and
+    command), then link them: the library's bytes."""
+    compile_flags = [f for f in COMPILE_FLAGS if f != "-shared"]
+    headers = b"".join(path.name.encode() + path.read_bytes() for path in sorted(cwd.glob("*.h")))
+    objects = []
+    for source in [s for s in sources if s.endswith(".c")]:
+        full = list(command) + compile_flags + list(flags) + [
+            f"-ffile-prefix-map={cwd}=.", "-I.", f"-I{_fmi_include_dir()}", "-c", "-o", f"{source}.o", source]
+        cached = None
+        if object_cache is not None and source != VALUES_SOURCE_NAME:
+            command_text = repr(full).replace(str(cwd), ".")  # the build folder is a fresh temporary one
+            key = hashlib.sha256(command_text.encode() + (cwd / source).read_bytes() + headers).hexdigest()[:24]
+            cached = Path(object_cache) / f"{Path(source).stem}-{key}.o"
+        if cached is not None and cached.is_file():
+            shutil.copyfile(cached, cwd / f"{source}.o")
+        else:
+            _checked(full, _run(full, cwd), cwd / f"{source}.o")
+            if cached is not None:
+                cached.parent.mkdir(parents=True, exist_ok=True)
+                partial = cached.with_name(f"{cached.name}.{os.getpid()}.partial")
+                shutil.copyfile(cwd / f"{source}.o", partial)
+                os.replace(partial, cached)
+        objects.append(f"{source}.o")
+    full = list(command) + ["-shared"] + list(flags) + ["-o", output, *objects,
+                                                        *[s for s in sources if not s.endswith(".c")]]
+    _checked(full, _run(full, cwd), cwd / output)
     return (cwd / output).read_bytes()
 
 
@@ -388,8 +449,9 @@ def thin_mach_o_cpu(data):
     return cputype, subtype
 
 
-def _compile(platform, sources, header, model_identifier, system_compiler):
-    """The library for one platform from ``sources`` ({name: bytes}) and the header."""
+def _compile(platform, sources, header, model_identifier, system_compiler, object_cache=None):
+    """The library for one platform from ``sources`` ({name: bytes}, the generated values included) and the
+    header; objects of unchanged sources are taken from ``object_cache`` (a folder) when given."""
     target = PLATFORMS[platform]
     with tempfile.TemporaryDirectory(prefix="armcosim_native_fmu_") as tmp:
         tmp = Path(tmp)
@@ -400,7 +462,7 @@ def _compile(platform, sources, header, model_identifier, system_compiler):
         output = model_identifier + target.suffix
         if target.native and system_compiler is not None:
             flags = ["-fPIC", "-s"] if platform == "linux64" else []
-            return _compile_one(system_compiler, flags, c_files + ["-lm"], output, tmp)
+            return _compile_one(system_compiler, flags, c_files + ["-lm"], output, tmp, object_cache)
         zig = zig_compiler()
         built = []
         for zig_target in target.zig_targets:
@@ -412,7 +474,7 @@ def _compile(platform, sources, header, model_identifier, system_compiler):
             elif platform == "win64":
                 flags += ["-s"]
             name = f"{zig_target}_{output}"
-            built.append(_compile_one(zig, flags, c_files + libraries, name, tmp))
+            built.append(_compile_one(zig, flags, c_files + libraries, name, tmp, object_cache))
         if len(built) == 1:
             return built[0]
         return universal_mach_o([(*thin_mach_o_cpu(data), data) for data in built])
@@ -447,8 +509,11 @@ def write_native_fmu(
     number_of_states=0,
     number_of_event_indicators=0,
     model_constants=None,
+    model_sources=(),
+    model_hooks=(),
     platforms=None,
     compiler=None,
+    object_cache=None,
 ):
     """Write a native FMI 2.0 FMU: the C layer, the model ``model_source`` and its variable table.
 
@@ -473,11 +538,18 @@ def write_native_fmu(
         Model Exchange.
     model_constants : mapping of str to float, optional
         Numbers the model's C file needs from Python, written as ``MODEL_<name>`` into its header.
+    model_sources : sequence of str
+        Further files of ``fmu_src/c`` the model is built with (its helpers: ``.c`` and ``.h``).
+    model_hooks : sequence of str
+        The layer's optional calls the model implements (:data:`MODEL_HOOKS`).
     platforms : sequence of str or str, optional
         Some of :data:`PLATFORMS` (default all); a comma-separated string is accepted.
     compiler : str or sequence of str, optional
         The system C compiler for this machine's platform (default: ``$CC``, ``cc``, ``gcc``, ``clang``;
         Zig's if there is none).
+    object_cache : path-like, optional
+        A folder for the compiled objects of the layer and the model: FMUs of the same table whose values
+        differ (one per design) then compile only their values.
 
     Returns
     -------
@@ -512,9 +584,11 @@ def write_native_fmu(
             if compiler is not None:
                 raise
             zig_compiler()  # no system compiler: Zig builds this platform too, if it is there
-    sources = {name: c_source_path(name).read_bytes() for name in LAYER_SOURCES + (model_source,)}
+    sources = {name: c_source_path(name).read_bytes()
+               for name in LAYER_SOURCES + (model_source,) + tuple(model_sources)}
     interfaces = {}
-    source_files = [LAYER_SOURCES[0], model_source]
+    source_files = [LAYER_SOURCES[0], model_source] + [name for name in model_sources if name.endswith(".c")] + [
+        VALUES_SOURCE_NAME]
     if model_exchange:
         interfaces["model_exchange"] = {"modelIdentifier": model_identifier, "needsExecutionTool": "false",
                                         **description_writer.MODEL_EXCHANGE_CAPABILITIES, "SourceFiles": source_files}
@@ -525,20 +599,22 @@ def write_native_fmu(
     def texts(guid):
         header = config_header(variables, guid, model_identifier, default_experiment[2], co_simulation,
                                model_exchange, number_of_states, number_of_event_indicators,
-                               model_constants).encode("utf-8")
+                               model_constants, model_hooks).encode("utf-8")
         root = description_writer.model_description(
             model_name=model_identifier, guid=guid, description=description, variables=variables,
             generation_tool="planar-arm-cosim cosim.fmi.native_fmu (native C, FMI 2.0)",
             log_categories=log_categories, default_experiment=default_experiment, version=_package_version(),
             number_of_event_indicators=number_of_event_indicators, **interfaces)
-        return header, description_writer.to_bytes(root)
+        values = config_values(variables, guid, model_identifier, default_experiment[2]).encode("utf-8")
+        return header, values, description_writer.to_bytes(root)
 
-    header, xml = texts(_GUID_PLACEHOLDER)
-    guid = _guid([sources[name] for name in sorted(sources)] + [header, xml])
-    header, xml = texts(guid)
+    header, values, xml = texts(_GUID_PLACEHOLDER)
+    guid = _guid([sources[name] for name in sorted(sources)] + [header, values, xml])
+    header, values, xml = texts(guid)
+    sources[VALUES_SOURCE_NAME] = values
     entries = [("modelDescription.xml", xml), (f"sources/{CONFIG_HEADER_NAME}", header)]
     entries += [(f"sources/{name}", data) for name, data in sources.items()]
     for platform in platforms:
-        library = _compile(platform, sources, header, model_identifier, system_compiler)
+        library = _compile(platform, sources, header, model_identifier, system_compiler, object_cache)
         entries.append((f"binaries/{platform}/{model_identifier}{PLATFORMS[platform].suffix}", library))
     return write_zip_entries(sorted(entries), path)

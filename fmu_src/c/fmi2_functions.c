@@ -205,7 +205,7 @@ static Status reset_state(Instance *c, int interface_type) {
     FmuState *s = c->s;
     memset(s, 0, c->state_bytes);
     s->magic = STATE_MAGIC;
-    strncpy(s->guid, MODEL_GUID, sizeof s->guid - 1);
+    memcpy(s->guid, MODEL_GUID, sizeof s->guid); /* 40 bytes, NUL-padded (model_config_values.c) */
     s->version = STATE_VERSION;
     s->bytes = (uint32_t)c->state_bytes;
     s->mode = MODE_INSTANTIATED;
@@ -488,6 +488,13 @@ fmi2Status fmi2GetReal(fmi2Component component, const fmi2ValueReference vr[], s
     if (nvr == 0) return fmi2OK;
     if (vr == NULL || value == NULL) return fail(c, "fmi2GetReal: vr or value is NULL");
     refresh_outputs(c);
+#if MODEL_OBSERVES_READS
+    for (k = 0; k < nvr; ++k) /* every reference checked before the model sees the read */
+        if (vr[k] >= NUMBER_OF_VARIABLES || MODEL_VARIABLES[vr[k]].type != TYPE_REAL)
+            return fail(c, "fmi2GetReal: value reference %lu is not a Real variable of this FMU",
+                        (unsigned long)vr[k]);
+    model_reading_reals(c, vr, nvr);
+#endif
     for (k = 0; k < nvr; ++k) {
         fmi2ValueReference r = vr[k];
         if (r >= NUMBER_OF_VARIABLES || MODEL_VARIABLES[r].type != TYPE_REAL)
@@ -513,12 +520,18 @@ fmi2Status fmi2SetReal(fmi2Component component, const fmi2ValueReference vr[], s
         }
         if (k == nvr) {
             for (k = 0; k < nvr; ++k) c->s->r[MODEL_VARIABLES[vr[k]].slot] = value[k];
+#if MODEL_OBSERVES_INPUTS
+            model_inputs_set(c, vr, nvr);
+#endif
             return fmi2OK;
         }
     }
     if (refused(c, "fmi2SetReal", vr, nvr, TYPE_REAL, value, NULL, NULL)) return fmi2Error;
     if (c->s->mode & BEFORE_INITIALIZED) memcpy(c->backup, c->s, c->state_bytes);
     for (k = 0; k < nvr; ++k) c->s->r[MODEL_VARIABLES[vr[k]].slot] = value[k];
+#if MODEL_OBSERVES_INPUTS
+    if (c->s->mode == MODE_STEP_COMPLETE) model_inputs_set(c, vr, nvr);
+#endif
     return values_changed(c);
 }
 

@@ -170,4 +170,21 @@ MODEL_INTERNAL void model_update_outputs(Instance *c);
 /* after the layer's own checks of a deserialised state: 0 if ModelData is consistent */
 MODEL_INTERNAL int model_state_is_valid(const FmuState *s);
 
+/*
+ * Optional (model_config.h says which, generated from write_native_fmu's model_hooks): a model whose
+ * outputs are computed when read, or that must know which of its outputs a master read, defines
+ * MODEL_OBSERVES_READS 1 and model_reading_reals, called by fmi2GetReal with the (valid) value
+ * references before the values are copied; a model that must know which inputs were set after
+ * initialisation defines MODEL_OBSERVES_INPUTS 1 and model_inputs_set, called by fmi2SetReal in
+ * Co-Simulation step mode after the values are stored.
+ */
+#ifndef MODEL_OBSERVES_READS
+#define MODEL_OBSERVES_READS 0
+#endif
+#ifndef MODEL_OBSERVES_INPUTS
+#define MODEL_OBSERVES_INPUTS 0
+#endif
+MODEL_INTERNAL void model_reading_reals(Instance *c, const unsigned int vr[], size_t nvr);
+MODEL_INTERNAL void model_inputs_set(Instance *c, const unsigned int vr[], size_t nvr);
+
 #endif
