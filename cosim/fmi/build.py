@@ -54,6 +54,7 @@ __all__ = [
     "parameter_names",
     "write_discrete_controller_fmu",
     "CONTINUOUS_MODEL_IDENTIFIER",
+    "DESIGN_ARM_FIELDS",
     "write_pole_placement_controller_fmu",
 ]
 
@@ -509,6 +510,8 @@ def write_discrete_controller_fmu(
 # ---------------------------------------------------------------------------------- the native continuous controller
 
 CONTINUOUS_MODEL_IDENTIFIER = "PolePlacementControllerC"
+#: The arm constants a controller design uses (the controllers' parameters, fmu_src's variable table).
+DESIGN_ARM_FIELDS = controller_variables.DESIGN_ARM_FIELDS
 #: The continuous controller's model file and its helpers (package data of ``fmu_src``, under ``c/``).
 CONTINUOUS_C_SOURCES = ("pole_placement_controller.c",) + EXACT_HOLD_SOURCES
 

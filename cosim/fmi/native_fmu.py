@@ -395,8 +395,15 @@ def _checked(full, result, path):
 
 
 def _compile_one(command, flags, sources, output, cwd, object_cache=None):
-    """Compile each C file to an object (found in ``object_cache`` if built before from the same bytes and
-    command), then link them: the library's bytes."""
+    """The library's bytes: compiled and linked in one command, or, with ``object_cache``, each C file
+    compiled to an object (taken from the cache if built before from the same bytes and command), then
+    linked. (One command is what makes Zig's PE libraries deterministic: linked from objects they carry
+    a time stamp.)"""
+    if object_cache is None:
+        full = list(command) + list(COMPILE_FLAGS) + list(flags) + [
+            f"-ffile-prefix-map={cwd}=.", "-I.", f"-I{_fmi_include_dir()}", "-o", output, *sources]
+        _checked(full, _run(full, cwd), cwd / output)
+        return (cwd / output).read_bytes()
     compile_flags = [f for f in COMPILE_FLAGS if f != "-shared"]
     headers = b"".join(path.name.encode() + path.read_bytes() for path in sorted(cwd.glob("*.h")))
     objects = []
@@ -474,7 +481,9 @@ def _compile(platform, sources, header, model_identifier, system_compiler, objec
             elif platform == "win64":
                 flags += ["-s"]
             name = f"{zig_target}_{output}"
-            built.append(_compile_one(zig, flags, c_files + libraries, name, tmp, object_cache))
+            # the host's platform only (a build for this machine) takes its objects from the cache
+            cache = object_cache if target.native else None
+            built.append(_compile_one(zig, flags, c_files + libraries, name, tmp, cache))
         if len(built) == 1:
             return built[0]
         return universal_mach_o([(*thin_mach_o_cpu(data), data) for data in built])

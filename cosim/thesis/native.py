@@ -28,11 +28,12 @@ from cosim.fmi.build import (
     CONTINUOUS_C_SOURCES,
     CONTINUOUS_MODEL_IDENTIFIER,
     DEFAULT_MODEL_IDENTIFIER,
+    DESIGN_ARM_FIELDS,
     ReadOnlyValue,
+    build_native_fmus,
     write_discrete_controller_fmu,
     write_pole_placement_controller_fmu,
 )
-from cosim.fmi.build import build_native_fmus
 from cosim.fmi.native_fmu import (
     LAYER_SOURCES,
     CompilationError,
@@ -40,7 +41,6 @@ from cosim.fmi.native_fmu import (
     c_source_path,
     check_platforms,
 )
-from fmu_src.armcosim_controller_variables import DESIGN_ARM_FIELDS
 from plant_fmu.parameters import TABLE_II_1
 
 __all__ = ["export_c_controller", "continuous_controller_fmu", "digital_controller_fmu", "this_platform",

@@ -190,7 +190,7 @@ def test_model_description(md):
     assert md.fmiVersion == "2.0" and cs.modelIdentifier == native.DEFAULT_MODEL_IDENTIFIER
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate and cs.canHandleVariableCommunicationStepSize
     assert not cs.needsExecutionTool
-    assert source_files(md) == ["fmi2_functions.c", "discrete_controller.c"]
+    assert source_files(md) == ["fmi2_functions.c", "discrete_controller.c", "model_config_values.c"]
     assert float(md.defaultExperiment.stepSize) == T
     assert "T = 0.001 s" in md.description and "-3.2-0.2j, -3.2+0.2j, -900.0" in md.description
     units = {u.name: [d.name for d in u.displayUnits] for u in md.unitDefinitions}
