@@ -26,7 +26,10 @@ __all__ = [
     "SystemDescription",
     "CoSimulationError",
     "Master",
+    "Input",
+    "Recorder",
     "communication_steps",
+    "recording_steps",
     "sampling_problems",
 ]
 
@@ -264,109 +267,177 @@ class Master:
         if not self._instantiated:
             self.instantiate()
         self._prepare_exchange()
-        # The commands for every communication point at once: one vectorised call, not one per step.
-        points = np.array([entry[2 if commands_at == "end" else 0] for entry in schedule])
-        table = {name: np.broadcast_to(np.asarray(values, dtype=float), points.shape) for name, values in commands(points).items()}
-        for name, values in table.items():
-            if name not in self._external:
-                raise UnknownVariableError(f"command {name!r} drives no input; inputs: {sorted(self._external)}")
-            if not np.all(np.isfinite(values)):
-                raise InputError(f"command {name} is not finite at some communication point")
+        inputs = Input(self._external, schedule, commands, commands_at)
         initial = {name: float(np.ravel(v)[0]) for name, v in commands(np.array([start_time])).items()}
         self.initialize(start_time, stop_time, initial)
-        recorders = self._recorders(record)
-        names = field_names(record)
-        rows = []
-        row = self._record(start_time, recorders)
-        rows.append(row)
-        if writer is not None:
-            writer(row)
+        recorder = Recorder(self.units, record, writer)
+        recorder.sample(start_time)
+        output_times = _output_times(start_time, stop_time, output_interval, breakpoints, fine_output)
+        self._step(schedule, inputs, recorder, recording_steps(schedule, output_times, step_size), progress)
+        self.terminate()
+        return recorder.result()
+
+    def _step(self, schedule, inputs, recorder, recorded, progress=None):
+        """Step the schedule: Jacobi steps, and at the steps that need it the external inputs set
+        before and the recorder sampled after the doStep (before the exchange)."""
         calls = JacobiCalls(list(self.units.values()), self._transfers())
         do_step, exchange = calls.do_step, calls.exchange
-        external = self._external_groups(table)
-        output_times = _output_times(start_time, stop_time, output_interval, breakpoints, fine_output)
-        # The steps at which something besides doStep and exchange happens, found before the run: an
-        # external input changes (it keeps its value until set again: set only what changed), or the
-        # step ends at a recording time (the first end >= each output time, and the last step).
-        ends = np.array([end for _, _, end in schedule])
-        tolerance = 1e-9 * step_size
-        recorded = set(np.searchsorted(ends, np.asarray(output_times[1:]) - tolerance, side="left").tolist())
-        recorded = {k for k in recorded if k < len(schedule)} | {len(schedule) - 1}
-        changed = {}
-        for group in external:
-            for k in np.flatnonzero(group[3]).tolist():
-                changed.setdefault(k, []).append(group)
-        events = sorted(recorded | set(changed))
         first = 0
-        for event in events:
+        for event in sorted(recorded | inputs.steps):
             for time, step, _ in schedule[first:event]:  # the hot loop: Jacobi steps, nothing else
                 do_step(time, step)
                 exchange()
             time, step, end = schedule[event]
-            # External inputs for this step: v(t) or, known in advance, v(t + h) (see commands_at).
-            for set_reals, accessor, columns, _ in changed.get(event, ()):
-                values = accessor.values
-                for j, column in enumerate(columns):
-                    values[j] = column[event]
-                set_reals(accessor)
+            inputs.apply(event)
             do_step(time, step)
             # Record before anything is set: an output read after an input was set would reflect
             # the new input (direct feedthrough), and the controller's K(s)u path uses the u read.
             if event in recorded:
-                row = self._record(end, recorders)
-                rows.append(row)
-                if writer is not None:
-                    writer(row)
-                if progress is not None and len(rows) % 50 == 0:
+                recorder.sample(end)
+                if progress is not None and recorder.count % 50 == 0:
                     progress(end)
             # Jacobi: every output is read before any input is set (no get after a set).
             exchange()
             first = event + 1
-        self.terminate()
-        dtype = [("time", np.float64)] + [(name, np.float64) for name in names]
-        return np.array(rows, dtype=dtype)
 
-    def _external_groups(self, table):
-        """External inputs grouped by FMU: one fmi2SetReal per FMU and step."""
-        groups = {}
+
+class Input:
+    """The external inputs of a run, as FMPy's ``Input``: the commands at every communication point,
+    evaluated once, and set only at the steps where they change, one fmi2SetReal per FMU.
+
+    Parameters
+    ----------
+    external : mapping of str to (FmuInstance, accessor)
+        Each input's FMU and its one-variable accessor (the master's external inputs).
+    schedule : list of (t, h, t + h)
+        The communication steps.
+    commands : callable
+        ``commands(times) -> {input_name: values}``, called once with every communication point.
+    commands_at : {"start", "end"}
+        Whether step k holds the commands at its start or at its end (:meth:`Master.simulate`).
+
+    Raises
+    ------
+    UnknownVariableError
+        A command that drives no input.
+    InputError
+        A command that is not finite at some communication point.
+    """
+
+    def __init__(self, external, schedule, commands, commands_at="start"):
+        points = np.array([entry[2 if commands_at == "end" else 0] for entry in schedule])
+        table = {name: np.broadcast_to(np.asarray(values, dtype=float), points.shape)
+                 for name, values in commands(points).items()}
+        for name, values in table.items():
+            if name not in external:
+                raise UnknownVariableError(f"command {name!r} drives no input; inputs: {sorted(external)}")
+            if not np.all(np.isfinite(values)):
+                raise InputError(f"command {name} is not finite at some communication point")
+        groups = {}  # one fmi2SetReal per FMU and step
         for name, columns in table.items():
-            unit, accessor = self._external[name]
+            unit, accessor = external[name]
             groups.setdefault(unit.name, (unit, [], []))
             groups[unit.name][1].append(accessor.names[0])
             groups[unit.name][2].append(columns.tolist())
-        external = []
+        self._changed = {}
         for unit, names, columns in groups.values():
-            table = np.array(columns)
+            values = np.array(columns)
             # step k sets the inputs if they differ from what step k - 1 set (step 0 always: it follows
             # the initial values set in initialisation mode, which may differ)
-            changes = np.ones(table.shape[1], dtype=bool)
-            changes[1:] = np.any(table[:, 1:] != table[:, :-1], axis=0)
-            external.append((unit.set_reals, unit.real_accessor(names), columns, changes.tolist()))
-        return external
+            changes = np.ones(values.shape[1], dtype=bool)
+            changes[1:] = np.any(values[:, 1:] != values[:, :-1], axis=0)
+            group = (unit.set_reals, unit.real_accessor(names), columns)
+            for k in np.flatnonzero(changes).tolist():
+                self._changed.setdefault(k, []).append(group)
+        #: The steps at which some input changes (an input keeps its value until set again).
+        self.steps = set(self._changed)
 
-    def _recorders(self, record):
+    def apply(self, step):
+        """Set the inputs that change at ``step`` (an index of the schedule), before its doStep."""
+        for set_reals, accessor, columns in self._changed.get(step, ()):
+            values = accessor.values
+            for j, column in enumerate(columns):
+                values[j] = column[step]
+            set_reals(accessor)
+
+
+class Recorder:
+    """The recorded variables of a run, as FMPy's ``Recorder``: one raw fmi2GetReal per FMU and
+    sample, rows kept (and passed to ``writer``) as they come, a structured array at the end.
+
+    Parameters
+    ----------
+    units : mapping of str to FmuInstance
+    record : sequence of str
+        ``component.variable`` names of Real variables.
+    writer : callable, optional
+        Called with each row (a tuple, time first).
+
+    Raises
+    ------
+    UnknownVariableError
+        A name whose component is not in ``units``.
+    """
+
+    def __init__(self, units, record, writer=None):
         by_component = {}
         for index, address in enumerate(record):
             component, variable = split_address(address)
-            if component not in self.units:
+            if component not in units:
                 raise UnknownVariableError(f"cannot record {address!r}: no component {component!r}")
             by_component.setdefault(component, []).append((index, variable))
-        recorders = []
-        for component, items in by_component.items():
-            unit = self.units[component]
-            recorders.append((RawReader(unit, [v for _, v in items]), list(enumerate(i for i, _ in items))))
-        self._record_size = len(record)
-        return recorders
+        self._readers = [(RawReader(units[component], [v for _, v in items]), list(enumerate(i for i, _ in items)))
+                         for component, items in by_component.items()]
+        self._size = len(record)
+        self._names = field_names(record)
+        self._writer = writer
+        self._rows = []
 
-    def _record(self, time, recorders):
-        row = [0.0] * self._record_size
-        for read, pairs in recorders:
+    @property
+    def count(self):
+        """Rows recorded so far."""
+        return len(self._rows)
+
+    def sample(self, time):
+        """Read every recorded variable now and keep the row for ``time``.
+
+        Raises
+        ------
+        CoSimulationError
+            A value that is not finite (the loop diverged).
+        """
+        row = [0.0] * self._size
+        for read, pairs in self._readers:
             values = read()
             for k, index in pairs:
                 row[index] = values[k]
         if not all(map(math.isfinite, row)):
             raise CoSimulationError(f"a recorded variable is not finite at t = {time:.6g} s: the loop diverged")
-        return (time, *row)
+        row = (time, *row)
+        self._rows.append(row)
+        if self._writer is not None:
+            self._writer(row)
+        return row
+
+    def result(self):
+        """The rows as a structured array: ``time`` and one field per recorded variable."""
+        dtype = [("time", np.float64)] + [(name, np.float64) for name in self._names]
+        return np.array(self._rows, dtype=dtype)
+
+
+def recording_steps(schedule, output_times, step_size):
+    """The indices of the steps after which a run records: the first step ending at or after each
+    output time (after the first, which is the start), and the last step.
+
+    Examples
+    --------
+    >>> sorted(recording_steps(communication_steps(0.0, 0.004, 0.001), [0.0, 0.002, 0.004], 0.001))
+    [1, 3]
+    """
+    ends = np.array([end for _, _, end in schedule])
+    tolerance = 1e-9 * step_size
+    steps = set(np.searchsorted(ends, np.asarray(output_times[1:]) - tolerance, side="left").tolist())
+    return {k for k in steps if k < len(schedule)} | {len(schedule) - 1}
 
 
 def communication_steps(start, stop, step, initial_step=None, growth=2.0, breakpoints=()):
