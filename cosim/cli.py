@@ -32,16 +32,11 @@ from cosim.fmi.results import CsvWriter
 from cosim.thesis.conclusions import QUICK_POLE_PAIRS, QUICK_ROWS, REAL_POLE_PAIRS, conclusions
 from cosim.thesis.cases import TABLE_V8_CASES
 from cosim.thesis.experiments import (
-    DEFAULT_COMM_STEP,
     DESIGN_METHODS,
     RESULT_COLUMNS,
     build_closed_loop_exports,
-    check_coupling,
     closed_loop_description,
-    controller_kind,
-    coupling_setting,
-    plant_offers_extrapolation,
-    sample_period_of,
+    coupling_policy,
     simulate_closed_loop,
 )
 from cosim.thesis.figures import four_panel_figure
@@ -281,28 +276,12 @@ def _command_simulate(arguments):
         fmus = _fmus(arguments.fmu_dir or scratch)
         plant = _fmu_choice(arguments.plant, PLANT_FMUS, fmus, "--plant")
         controller = _fmu_choice(arguments.controller, CONTROLLER_FMUS, fmus, "--controller")
-        kind = controller_kind(controller)
-        if kind == "continuous":
-            setting = coupling_setting(arguments.extrapolation, plant_offers_extrapolation(plant))
-            comm_step = DEFAULT_COMM_STEP if arguments.comm_step is None else arguments.comm_step
-            limit = check_coupling(theta0, comm_step, setting, action="warn" if arguments.force else "error")
-            refine = None if arguments.fixed_step else min(1e-5, comm_step)
-            print(
-                f"coupling: Jacobi, communication step {comm_step:g} s (start of the transient refined from "
-                f"{refine if refine else comm_step:g} s), extrapolation plant u {setting.plant}, controller y "
-                f"{setting.y}, K(s)u path {setting.u_path}; predicted stable up to {limit:.3g} s"
-            )
-            options = {"setting": setting}
-        else:
-            # a sampled controller: every input held, steps of the sample period (or T/k), no refinement
-            period = arguments.sample_period or sample_period_of(controller) or DEFAULT_COMM_STEP
-            comm_step = period if arguments.comm_step is None else arguments.comm_step
-            refine = None
-            options = {"sample_period": arguments.sample_period, "design_method": arguments.design_method} \
-                if kind == "digital" else {}
-            method = (arguments.design_method or "delta") if kind == "digital" else "frozen in the FMU"
-            print(f"coupling: Jacobi with held inputs, communication step {comm_step:g} s; controller "
-                  f"{Path(controller).name} sampled every {period:g} s (design {method})")
+        policy = coupling_policy(plant, controller, theta0, comm_step=arguments.comm_step,
+                                 extrapolation=arguments.extrapolation, refine=not arguments.fixed_step,
+                                 sample_period=arguments.sample_period, design_method=arguments.design_method,
+                                 check="warn" if arguments.force else "error")
+        kind, comm_step, refine, options = policy.kind, policy.comm_step, policy.initial_step, policy.options
+        print(policy.describe(Path(controller).name))
         output_interval = _output_interval(arguments.output_interval, comm_step)
         system = closed_loop_description(plant, controller, theta0, **options)
         writer = CsvWriter(arguments.out, RESULT_COLUMNS) if arguments.out else None
@@ -320,8 +299,9 @@ def _command_simulate(arguments):
         if arguments.plot:
             linear = result
             if arguments.plant != "linear":
-                if kind == "continuous":
-                    options = {"setting": coupling_setting(arguments.extrapolation, True)}
+                if kind == "continuous":  # our linear arm extrapolates, whatever the plant given
+                    options = coupling_policy(fmus["PlanarArmLinear"], controller, theta0, comm_step=comm_step,
+                                              extrapolation=arguments.extrapolation).options
                 linear = simulate_closed_loop(
                     closed_loop_description(fmus["PlanarArmLinear"], controller, theta0, **options),
                     command, arguments.stop_time, comm_step=comm_step, output_interval=output_interval,

@@ -21,6 +21,9 @@ __all__ = [
     "STOP_TIME",
     "DIGITAL_V8_PERIOD",
     "Case",
+    "UNITS",
+    "UNIT_CHECK_ROWS",
+    "unit_check_cases",
     "chapter_v_cases",
 ]
 
@@ -68,6 +71,10 @@ class Case:
     controller : {"continuous", "digital"}
         PolePlacementController, or DigitalPolePlacementController at ``sample_period`` with
         ``design_method`` (held inputs).
+    units : {"native", "python"}
+        Which FMUs run it: the native C units (PlanarArmC, PlanarArmLinearC and the controller built
+        for the case's design) or the pythonfmu units (PlanarArm, PlanarArmLinear, PolePlacementController,
+        DigitalPolePlacementController); :data:`UNITS`.
     """
 
     name: str
@@ -95,6 +102,7 @@ class Case:
     #: PolePlacementController's design_order: 6 (Ch. IV's design) or 4 (designed on the arm without its
     #: fast elastic mode, controller_fmu.reduced_order; the real poles of ``poles`` are not used).
     design_order: int = 6
+    units: str = "python"
 
     def command(self):
         theta0 = tuple(math.radians(a) for a in self.theta0_deg)
@@ -106,6 +114,29 @@ class Case:
         if self.kind == "line":
             return StraightLineCommand(theta0, THESIS_LINE[1], self.duration)
         raise InputError(f"kind must be step, ramp or line; got {self.kind!r}")
+
+
+#: The kinds of FMU a case can run on (:attr:`Case.units`).
+UNITS = ("native", "python")
+#: The Table V.8 rows (theta10, theta20, dv) run on both kinds of unit, to show that they agree: the
+#: loop nearest to linear and the most nonlinear one.
+UNIT_CHECK_ROWS = ((0, 0, 10), (0, 135, 50))
+
+
+def unit_check_cases():
+    """The cases the report runs on the pythonfmu units as well (``U8_...``, ``UD8_...``): the
+    :data:`UNIT_CHECK_ROWS` with the continuous compensator and the first with the digital one at
+    1 kHz, each with both plants; their native twins are the ``V8_`` and ``D8_`` cases of the same row."""
+    cases = []
+    for index, (theta1, theta2, dv) in enumerate(UNIT_CHECK_ROWS):
+        for plant in ("linear", "nonlinear"):
+            common = dict(theta0_deg=(theta1, theta2), kind="step", delta_deg=(dv, dv), plant=plant, reference=False,
+                          units="python")
+            cases.append(Case(f"U8_{theta1}_{theta2}_{dv}_{plant}", **common))
+            if index == 0:
+                cases.append(Case(f"UD8_{theta1}_{theta2}_{dv}_{plant}", controller="digital",
+                                  sample_period=DIGITAL_V8_PERIOD, **common))
+    return cases
 
 
 def chapter_v_cases(quick=False):

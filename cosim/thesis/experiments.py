@@ -13,7 +13,9 @@ K(s)u path and extrapolates y linearly (7.3e-4 deg at 0.1 ms, 4.3e-3 deg at 0.5 
 """
 import math
 import warnings
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 from fmpy import read_model_description
@@ -28,6 +30,8 @@ from cosim.fmi.ssp import write_ssp
 from cosim.fmi.system import Component, Connection, SystemDescription
 from plant_fmu.linearization import linearize
 from plant_fmu.parameters import TABLE_II_1
+
+from .native import continuous_controller_fmu, digital_controller_fmu
 
 __all__ = [
     "DEFAULT_COMM_STEP",
@@ -47,6 +51,13 @@ __all__ = [
     "controller_kind",
     "sample_period_of",
     "plant_offers_extrapolation",
+    "frozen_design",
+    "CouplingPolicy",
+    "coupling_policy",
+    "runs_natively",
+    "case_fmus",
+    "UNIT_PLANTS",
+    "DESIGNS_FOLDER",
     "simulate_case",
 ]
 
@@ -195,6 +206,14 @@ def controller_kind(controller_fmu):
     return "fixed"
 
 
+def frozen_design(controller_fmu):
+    """The design values frozen into a controller FMU (its constants among the design's parameters:
+    PolePlacementControllerC), name -> value; empty for an FMU whose design is made from its parameters."""
+    names = set(controller_start_values((0.0, 0.0), kv=1.0))
+    return {v.name: float(v.start) for v in read_model_description(str(controller_fmu)).modelVariables
+            if v.name in names and v.variability == "constant" and v.start is not None}
+
+
 def sample_period_of(controller_fmu, start_values=None):
     """The sample period [s] of a sampled controller FMU (its ``sample_period``), or None."""
     if start_values and "sample_period" in start_values:
@@ -272,6 +291,13 @@ def closed_loop_description(
         controller_values = {}  # the FMU's design is frozen into it
     else:
         controller_values = controller_start_values(theta_eq, poles, observer_poles, kv)
+        frozen = frozen_design(controller_fmu)
+        if frozen:  # a native controller made for one design: it must be the design asked for
+            wrong = [f"{name} = {frozen[name]!r} (asked for {value!r})" for name, value in controller_values.items()
+                     if name in frozen and not math.isclose(frozen[name], value, rel_tol=1e-12, abs_tol=1e-15)]
+            if wrong:
+                raise CouplingError(f"{Path(controller_fmu).name} was built for another design: " + "; ".join(wrong))
+            controller_values = {name: value for name, value in controller_values.items() if name not in frozen}
     if kind == "continuous":
         controller_values["input_extrapolation_order"] = setting.y
         controller_values["u_path_extrapolation_order"] = setting.u_path
@@ -302,14 +328,129 @@ OUTPUT_INTERVAL = 1e-2
 FINE_OUTPUT = (5e-4, 0.2)
 
 
-def simulate_case(case, fmu_dir, writer=None):
-    """Co-simulate one :class:`cosim.thesis.cases.Case` with the FMUs in ``fmu_dir``.
+@dataclass(frozen=True)
+class CouplingPolicy:
+    """How a plant and a controller FMU are coupled (:func:`coupling_policy`).
 
-    The plant is PlanarArm (``case.plant == "nonlinear"``) or PlanarArmLinear with the case's
-    ``payload`` (and, with ``case.tau_max``, steppers of that torque and a proportional stiffness, the
-    controller designed for them); the controller PolePlacementController with the default coupling
-    (start of each transient refined; ``case.design_order`` its design_order), or
-    DigitalPolePlacementController at the case's sample period with held inputs.
+    Attributes
+    ----------
+    kind : str
+        The controller's kind (:func:`controller_kind`).
+    comm_step : float
+        Communication step [s].
+    initial_step : float or None
+        First step of the refined start of each transient (None: fixed steps).
+    setting : CouplingSetting
+        Extrapolation orders (plant u, controller y, K(s)u path); all 0 for a sampled controller.
+    sample_period : float or None
+        A sampled controller's T [s].
+    options : dict
+        The keywords :func:`closed_loop_description` takes for it.
+    limit : float or None
+        The continuous coupling's predicted stability limit [s], where it was checked.
+    """
+
+    kind: str
+    comm_step: float
+    initial_step: Optional[float]
+    setting: CouplingSetting
+    sample_period: Optional[float] = None
+    options: dict = field(default_factory=dict)
+    limit: Optional[float] = None
+
+    def describe(self, controller_name):
+        """One line: the scheme, the step, what each side extrapolates."""
+        if self.kind == "continuous":
+            refine = self.initial_step if self.initial_step else self.comm_step
+            limit = f"; predicted stable up to {self.limit:.3g} s" if self.limit is not None else ""
+            return (f"coupling: Jacobi, communication step {self.comm_step:g} s (start of the transient refined from "
+                    f"{refine:g} s), extrapolation plant u {self.setting.plant}, controller y {self.setting.y}, K(s)u "
+                    f"path {self.setting.u_path}{limit}")
+        method = self.options.get("design_method") or "delta" if self.kind == "digital" else "frozen in the FMU"
+        return (f"coupling: Jacobi with held inputs, communication step {self.comm_step:g} s; controller "
+                f"{controller_name} sampled every {self.sample_period:g} s (design {method})")
+
+
+def coupling_policy(plant_fmu, controller_fmu, theta_eq, comm_step=None, extrapolation=DEFAULT_EXTRAPOLATION_ORDER,
+                    refine=True, sample_period=None, design_method=None, check=None):
+    """The coupling of a plant and a controller FMU, decided by the controller's kind: the one place
+    the CLI, ``armcosim reproduce`` and the sweeps take it from.
+
+    * A continuous controller (PolePlacementController, PolePlacementControllerC): Jacobi with input
+      extrapolation of order ``extrapolation`` in both FMUs where the plant offers it (else held u, y
+      linear: :func:`coupling_setting`), at ``comm_step`` (default :data:`DEFAULT_COMM_STEP`), the start of
+      each transient refined from min(1e-5 s, h) unless ``refine`` is false; ``check`` = "error" or
+      "warn" compares the step with the predicted stability limit (:func:`check_coupling`).
+    * A sampled controller: every input held, steps of its sample period (``sample_period``, else the
+      FMU's own, else 1 ms) or ``comm_step``, no refinement.
+
+    Returns
+    -------
+    CouplingPolicy
+
+    Raises
+    ------
+    CouplingError
+        With ``check="error"``, a step beyond 90 % of the predicted stability limit.
+    """
+    kind = controller_kind(controller_fmu)
+    if kind == "continuous":
+        setting = coupling_setting(extrapolation, plant_offers_extrapolation(plant_fmu))
+        step = DEFAULT_COMM_STEP if comm_step is None else comm_step
+        limit = check_coupling(theta_eq, step, setting, action=check) if check else None
+        return CouplingPolicy(kind, step, min(1e-5, step) if refine else None, setting, options={"setting": setting},
+                              limit=limit)
+    period = sample_period or sample_period_of(controller_fmu) or DEFAULT_COMM_STEP
+    options = {"sample_period": sample_period, "design_method": design_method} if kind == "digital" else {}
+    return CouplingPolicy(kind, period if comm_step is None else comm_step, None, HELD, sample_period=period,
+                          options=options)
+
+
+#: The controller of a digital case without a sample period (DigitalPolePlacementController's default) [s].
+DEFAULT_SAMPLE_PERIOD = 1e-3
+#: Where the native controllers of the study's designs are built (a folder of the run's FMU folder).
+DESIGNS_FOLDER = "designs"
+#: The plant FMU of each kind of unit and plant: (units, plant) -> FMU name.
+UNIT_PLANTS = {("native", "nonlinear"): "PlanarArmC", ("native", "linear"): "PlanarArmLinearC",
+               ("python", "nonlinear"): "PlanarArm", ("python", "linear"): "PlanarArmLinear"}
+
+
+def runs_natively(case):
+    """Whether a case asked to run on the native units can: their controllers are Ch. IV's design of
+    Table II.1's arm (``design_order`` 6, the laboratory's steppers: ``tau_max`` None); any other case
+    runs on the pythonfmu units, which design for it."""
+    return case.units == "native" and case.tau_max is None and case.design_order == 6
+
+
+def case_fmus(case, fmu_dir):
+    """The (plant, controller) FMUs of a :class:`cosim.thesis.cases.Case` in ``fmu_dir``.
+
+    Native units: PlanarArmC or PlanarArmLinearC, and the native controller built for the case's
+    design (:func:`cosim.thesis.native.continuous_controller_fmu`, :func:`~cosim.thesis.native.digital_controller_fmu`;
+    built into ``fmu_dir/designs`` on first use, then found there). pythonfmu units: PlanarArm or
+    PlanarArmLinear, and PolePlacementController or DigitalPolePlacementController.
+    """
+    fmu_dir = Path(fmu_dir)
+    units = "native" if runs_natively(case) else "python"
+    plant = fmu_dir / f"{UNIT_PLANTS[(units, case.plant)]}.fmu"
+    if units == "python":
+        name = "DigitalPolePlacementController" if case.controller == "digital" else "PolePlacementController"
+        return plant, fmu_dir / f"{name}.fmu"
+    theta0 = tuple(math.radians(a) for a in case.theta0_deg)
+    if case.controller == "digital":
+        return plant, digital_controller_fmu(fmu_dir / DESIGNS_FOLDER, theta0, case.sample_period or DEFAULT_SAMPLE_PERIOD,
+                                             case.design_method, poles=case.poles)
+    return plant, continuous_controller_fmu(fmu_dir / DESIGNS_FOLDER, theta0, poles=case.poles)
+
+
+def simulate_case(case, fmu_dir, writer=None):
+    """Co-simulate one :class:`cosim.thesis.cases.Case` with the FMUs in ``fmu_dir`` (:func:`case_fmus`).
+
+    The plant has the case's ``payload`` (and ``torque_model``, nonlinear arm; with ``case.tau_max``,
+    steppers of that torque and a proportional stiffness, the controller designed for them); the
+    coupling is :func:`coupling_policy`'s for the controller (continuous: the default, the start of each
+    transient refined if ``case.refine``, ``case.design_order`` its design_order; digital: held inputs at
+    the case's sample period).
 
     Returns
     -------
@@ -321,9 +462,8 @@ def simulate_case(case, fmu_dir, writer=None):
     CoSimulationError
         If the loop diverges (a non-finite value, or an FMU refuses its inputs).
     """
-    fmu_dir = Path(fmu_dir)
     theta0 = tuple(math.radians(a) for a in case.theta0_deg)
-    plant = fmu_dir / ("PlanarArm.fmu" if case.plant == "nonlinear" else "PlanarArmLinear.fmu")
+    plant, controller = case_fmus(case, fmu_dir)
     plant_values = {"torque_model": case.torque_model} if case.plant == "nonlinear" else {}
     if case.payload:
         plant_values["payload"] = case.payload
@@ -337,27 +477,16 @@ def simulate_case(case, fmu_dir, writer=None):
             raise InputError(f"design_order must be 6, or 4 with the continuous controller; got {case.design_order!r} "
                              f"with the {case.controller} controller")
         controller_values["design_order"] = int(case.design_order)
-    if case.controller == "digital":
-        controller = fmu_dir / "DigitalPolePlacementController.fmu"
-        system = closed_loop_description(
-            plant, controller, theta0, poles=case.poles,
-            sample_period=case.sample_period, design_method=case.design_method, plant_start_values=plant_values,
-            controller_parameters=controller_values,
-        )
-        # no sample period given: the FMU's own default
-        comm_step = case.comm_step or case.sample_period or sample_period_of(controller)
-        initial_step = None  # the controller only reacts at its sample instants
-    else:
-        system = closed_loop_description(
-            plant, fmu_dir / "PolePlacementController.fmu", theta0, poles=case.poles,
-            setting=coupling_setting(case.extrapolation, True), plant_start_values=plant_values,
-            controller_parameters=controller_values,
-        )
-        comm_step = case.comm_step or DEFAULT_COMM_STEP
-        initial_step = min(1e-5, comm_step) if case.refine else None
+    frozen = runs_natively(case)  # a native controller carries its design (and a digital one its T and method)
+    policy = coupling_policy(plant, controller, theta0, comm_step=case.comm_step, extrapolation=case.extrapolation,
+                             refine=case.refine, sample_period=None if frozen else case.sample_period,
+                             design_method=None if frozen else case.design_method)
+    system = closed_loop_description(plant, controller, theta0, poles=case.poles, plant_start_values=plant_values,
+                                     controller_parameters=controller_values, **policy.options)
     return simulate_closed_loop(
-        system, case.command(), case.stop_time, comm_step=comm_step, output_interval=OUTPUT_INTERVAL,
-        writer=writer, initial_step=initial_step, fine_output=(max(FINE_OUTPUT[0], comm_step), FINE_OUTPUT[1]),
+        system, case.command(), case.stop_time, comm_step=policy.comm_step, output_interval=OUTPUT_INTERVAL,
+        writer=writer, initial_step=policy.initial_step,
+        fine_output=(max(FINE_OUTPUT[0], policy.comm_step), FINE_OUTPUT[1]),
     )
 
 

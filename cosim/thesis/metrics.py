@@ -476,9 +476,10 @@ def table_v8_row(linear, nonlinear, start, target, band=SETTLING_BAND, step_time
     }
 
 
-def table_v8_record(linear, nonlinear, start, target, band=SETTLING_BAND, step_time=0.0):
+def table_v8_record(linear, nonlinear, start, target, band=SETTLING_BAND, step_time=0.0, row=None):
     """One row of ``table_V8.csv`` (and of a sweep): :func:`table_v8_row` in the units and roundings
-    of the file, plus the largest torque and torque angle.
+    of the file, plus the largest torque and torque angle (``row``: that :func:`table_v8_row`, if it
+    was computed already).
 
     Returns
     -------
@@ -487,7 +488,7 @@ def table_v8_record(linear, nonlinear, start, target, band=SETTLING_BAND, step_t
         [deg, magnitude, 3 decimals], ``slip`` ("Y"/"N"), ``max_tau`` [N.m, 3 decimals] and
         ``max_dtheta_e`` [deg(el), 2 decimals] of the nonlinear response.
     """
-    row = table_v8_row(linear, nonlinear, start, target, band, step_time)
+    row = table_v8_row(linear, nonlinear, start, target, band, step_time) if row is None else row
     return {
         "lin_po": round(row["lin_po_deg"], 3), "lin_st": round(row["lin_st_s"], 2),
         "nl_po": round(row["nl_po_deg"], 3), "nl_st": round(row["nl_st_s"], 2),

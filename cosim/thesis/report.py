@@ -12,6 +12,7 @@ from cosim.analysis.linear_loop import linear_closed_loop, linear_step_info
 from plant_fmu.kinematics import THESIS_LINE
 
 from .cases import TABLE_V8_CASES, TABLE_V8_FIGURES
+from .chapter_studies import DIVERGED, NOT_SETTLED, UNSETTLED_DEG, UNSTABLE
 from .figures import coupling_error_figure, digital_error_figure, four_panel_figure, trajectory_figure
 from .metrics import SETTLING_BAND, max_electrical_angle, max_error, table_v8_record, table_v8_row
 from .printed import THESIS_DATA, printed_figures, printed_table_v8, printed_tables, read_table
@@ -92,8 +93,23 @@ def _tables_section(lines):
         lines += ["", "</details>", ""]
 
 
-def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=None):
-    """Write figures, table_V8.csv and report.md from the case results (and the digital study's rows)."""
+#: The FMUs of each kind of unit, as the report names them.
+UNIT_TEXT = {
+    "native": "the native C units PlanarArmC / PlanarArmLinearC + PolePlacementControllerC (and, for the digital "
+              "controller, DigitalPolePlacementControllerC), one controller FMU built for each design",
+    "python": "the FMUs PlanarArm / PlanarArmLinear + PolePlacementController (and DigitalPolePlacementController), "
+              "pythonfmu",
+}
+#: Two kinds of unit agree when the angles of the same loop differ by at most this [rad].
+UNIT_AGREEMENT_RAD = 1e-8
+
+
+def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=None, units="python"):
+    """Write figures, table_V8.csv and report.md from the case results (and the digital study's rows).
+
+    ``units`` is the kind of FMU the loops ran on ("native" or "python"); with "native" the runs of
+    :func:`cosim.thesis.cases.unit_check_cases` (pythonfmu) are compared with their native twins.
+    """
     every_result = results
     results = {name: r for name, r in results.items() if r.get("cosim") is not None}  # the failed are listed
     out_dir = Path(out_dir)
@@ -104,7 +120,7 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
         "# Chapter V reproduced",
         "",
         "Doustmohammadi (1991), *Evaluation of a Pole Placement Controller for a Planar Manipulator*, reproduced",
-        "with the FMUs PlanarArm / PlanarArmLinear + PolePlacementController (pythonfmu) coupled by our fmpy",
+        f"with {UNIT_TEXT[units]}, coupled by our fmpy",
         "master (`cosim.fmi.master`, FMI 2.0 Jacobi steps, quadratic input extrapolation in both FMUs, start of each",
         "transient refined), and compared with a monolithic closed loop (plant and compensator as one ODE,",
         "LSODA, rtol 1e-10: `cosim.analysis.reference`).",
@@ -135,6 +151,7 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
     slip_matches = 0
     err_within = 0
     counted = 0
+    continuous_rows = {}  # each row measured once, for both tables
     for (theta1, theta2, dv), figure in zip(TABLE_V8_CASES, TABLE_V8_FIGURES):
         linear = results.get(f"V8_{theta1}_{theta2}_{dv}_linear")
         nonlinear = results.get(f"V8_{theta1}_{theta2}_{dv}_nonlinear")
@@ -144,6 +161,7 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
         start = (math.radians(theta1), math.radians(theta2))
         target = (start[0] + math.radians(dv), start[1] + math.radians(dv))
         ours = table_v8_row(linear["cosim"], nonlinear["cosim"], start, target)
+        continuous_rows[(theta1, theta2, dv)] = ours
         loop = linear_closed_loop(start, manipulator_design(start[1]))
         exact = linear_step_info(loop, (math.radians(dv),) * 2, SETTLING_BAND.relative)
         ref_err = max_error(linear["reference"], nonlinear["reference"]).value_deg
@@ -151,7 +169,7 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
         slip_matches += ours["slip"] == printed["slip"]
         relative = abs(ours["max_err_deg"] - ref_err) / abs(ref_err)
         err_within += relative <= 0.02
-        record = table_v8_record(linear["cosim"], nonlinear["cosim"], start, target)
+        record = table_v8_record(linear["cosim"], nonlinear["cosim"], start, target, row=ours)
         table_rows.append({"theta10": theta1, "theta20": theta2, "dv": dv, **record})
         lines.append(
             f"| {theta1} | {theta2} | {dv} | {ours['lin_po_deg']:.2f} | {ours['lin_st_s']:.2f} ({printed['lin_st']}) | "
@@ -184,8 +202,9 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
         lines += [
             "## Coupling error against the communication step",
             "",
-            "10 deg step of both joints, linear arm (PlanarArmLinear), 6 s, max deviation [deg] from the monolithic",
-            "linear loop. `inf`: the coupled loop diverged.",
+            "10 deg step of both joints, linear arm, 6 s, max deviation [deg] from the monolithic linear loop.",
+            "`diverged`: the coupled run stopped being finite, an FMU refused its inputs, or it ended more than 90 deg",
+            "off.",
             "",
         ]
         steps = sorted({h for _, h, _ in coupling_rows})
@@ -193,11 +212,14 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
         lines.append("| --- |" + " --- |" * len(steps))
         for scheme in dict.fromkeys(r[0] for r in coupling_rows):
             values = {h: e for s, h, e in coupling_rows if s == scheme}
-            lines.append(f"| {scheme} | " + " | ".join(f"{values[h]:.2e}" if math.isfinite(values[h]) else "diverges" for h in steps) + " |")
+            lines.append(f"| {scheme} | " + " | ".join(f"{values[h]:.2e}" if math.isfinite(values[h]) else "diverged"
+                                                     for h in steps) + " |")
         jobs.append(delayed(coupling_error_figure)(coupling_rows, figures / "coupling_error.png", "Jacobi coupling error, 10 deg step, linear arm"))
         lines += ["", "![coupling error](figures/coupling_error.png)", ""]
     if digital_rows:
-        _digital_section(lines, digital_rows, every_result, figures, jobs)
+        _digital_section(lines, digital_rows, every_result, figures, jobs, continuous_rows)
+    if units == "native":
+        _unit_check_section(lines, every_result)
     _discussion(lines, v8_summary)
     walls = [(name, r["wall"], next(c for c in cases if c.name == name).stop_time) for name, r in results.items() if r.get("wall")]
     if walls:
@@ -206,14 +228,46 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
             "## Cost",
             "",
             f"Co-simulation wall time per simulated second over the {len(walls)} runs simulated now: median "
-            f"{np.median(per_second):.3f} s, max {max(per_second):.3f} s (two processes sharing two cores).",
+            f"{np.median(per_second):.3f} s, max {max(per_second):.3f} s ({workers} processes; {units} units).",
             "",
         ]
     (out_dir / "report.md").write_text("\n".join(lines) + "\n")
     dask.compute(*jobs, scheduler="processes" if workers > 1 else "sync", num_workers=workers)
 
 
-def _digital_section(lines, rows, results, figures, jobs):
+def _unit_check_section(lines, results):
+    """The loops run on both kinds of unit: the native and the pythonfmu FMUs agree."""
+    pairs = []
+    for name in sorted(n for n in results if n.startswith(("U8_", "UD8_"))):
+        twin = ("D8_" if name.startswith("UD8_") else "V8_") + name.split("_", 1)[1]
+        python, native = results.get(name), results.get(twin)
+        if python and native and python.get("cosim") is not None and native.get("cosim") is not None:
+            a, b = python["cosim"], native["cosim"]
+            same_times = len(a) == len(b) and np.array_equal(a["time"], b["time"])
+            gap = max(float(np.max(np.abs(a[j] - b[j]))) for j in ("theta1", "theta2")) if same_times else math.inf
+            pairs.append((twin, gap))
+    if not pairs:
+        return
+    lines += [
+        "## The native and the pythonfmu units agree",
+        "",
+        "The loops above ran on the native C units; these ran once more on the pythonfmu units of the product",
+        "card (PlanarArm, PlanarArmLinear, PolePlacementController, DigitalPolePlacementController), same coupling,",
+        "same steps. Largest difference of theta1, theta2 over the 15 s (every recorded time) [rad]; they agree",
+        f"when it is at most {UNIT_AGREEMENT_RAD:g} rad. (The two kinds round differently -- scipy's and the C layer's",
+        "matrix exponentials, numpy's and C's kinematics -- by a few units of 1e-16 per step; the loop carries such",
+        "differences, it does not amplify them.)",
+        "",
+        "| loop | max difference [rad] | agree |",
+        "| --- | --- | --- |",
+    ]
+    for twin, gap in pairs:
+        lines.append(f"| {twin} | {gap:.2e} | {'yes' if gap <= UNIT_AGREEMENT_RAD else 'NO'} |")
+    agree = sum(gap <= UNIT_AGREEMENT_RAD for _, gap in pairs)
+    lines += ["", f"{agree} of {len(pairs)} loops agree within {UNIT_AGREEMENT_RAD:g} rad.", ""]
+
+
+def _digital_section(lines, rows, results, figures, jobs, continuous_rows=None):
     """The digital controller: stability and accuracy against the sample period, and Table V.8 again."""
     periods = sorted({r["T"] for r in rows})
     cases = list(dict.fromkeys((r["plant"], r["step_deg"]) for r in rows))
@@ -224,8 +278,9 @@ def _digital_section(lines, rows, results, figures, jobs):
         "(`controller_fmu.digital_design`, method `delta`; `zoh` and `tustin` emulate the continuous compensator",
         "with python-control's `sample_system`), coupled by plain FMI Jacobi steps with held inputs at its sample",
         "period T. Max deviation [deg] of both joints from the continuous thesis design (the monolithic loop, same",
-        "plant), step of both joints at theta20 = 0, 5 s, sampled every 10 ms; `unstable`: the sampled linear loop's",
-        "spectral radius is >= 1; `diverges`: the run did not settle.",
+        "plant), step of both joints at theta20 = 0, 5 s, sampled every 10 ms. `unstable: rho >= 1`: the sampled",
+        f"linear loop's spectral radius is at least 1; `{NOT_SETTLED}`: the run ended more than {UNSETTLED_DEG:g} deg",
+        f"from its command; `{DIVERGED}`: its values stopped being finite (or the controller's state overflowed).",
         "",
         "| method | T [ms] | rho (linear) | " + " | ".join(f"{p} {s:g} deg" for p, s in cases) + " |",
         "| --- | --- | --- |" + " --- |" * len(cases),
@@ -236,9 +291,10 @@ def _digital_section(lines, rows, results, figures, jobs):
             radius = by_key[(method, T, cases[0][0], cases[0][1])]["radius"]
             cells = []
             for plant, step in cases:
-                value = by_key[(method, T, plant, step)]["deviation_deg"]
-                cells.append(f"{value:.2e}" if math.isfinite(value) else "diverges")
-            stability = f"{radius:.6f}" + ("" if radius < 1 else " (unstable)")
+                row = by_key[(method, T, plant, step)]
+                value = row["deviation_deg"]
+                cells.append(f"{value:.2e}" if math.isfinite(value) else (row.get("outcome") or DIVERGED))
+            stability = f"{radius:.6f}" + ("" if radius < 1 else f" ({UNSTABLE})")
             lines.append(f"| {method} | {T * 1e3:g} | {stability} | " + " | ".join(cells) + " |")
     lines += ["", "Slowest sample rate within 0.1 deg of the continuous design (10 deg step, linear and nonlinear arm):", ""]
     for method in dict.fromkeys(r["method"] for r in rows):
@@ -267,13 +323,14 @@ def _digital_section(lines, rows, results, figures, jobs):
         failed = [r for r in digital if r["cosim"] is None]
         if failed:
             plants = ", ".join(r["name"].rsplit("_", 1)[1] for r in failed)
-            lines.append(f"| {theta1} | {theta2} | {dv} | diverged ({plants} arm: {failed[0]['failure'].splitlines()[0]}) "
+            lines.append(f"| {theta1} | {theta2} | {dv} | {DIVERGED} ({plants} arm: {failed[0]['failure'].splitlines()[0]}) "
                          "| | | | | |")
             continue
         start = (math.radians(theta1), math.radians(theta2))
         target = (start[0] + math.radians(dv), start[1] + math.radians(dv))
         ours = table_v8_row(digital[0]["cosim"], digital[1]["cosim"], start, target)
-        cont = table_v8_row(continuous[0]["cosim"], continuous[1]["cosim"], start, target)
+        cont = (continuous_rows or {}).get((theta1, theta2, dv)) or table_v8_row(
+            continuous[0]["cosim"], continuous[1]["cosim"], start, target)
         lines.append(
             f"| {theta1} | {theta2} | {dv} | {ours['lin_po_deg']:.2f} | {ours['lin_st_s']:.2f} ({cont['lin_st_s']:.2f}) | "
             f"{ours['nl_po_deg']:.2f} ({cont['nl_po_deg']:.2f}) | {ours['nl_st_s']:.2f} ({cont['nl_st_s']:.2f}) | "

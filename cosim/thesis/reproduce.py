@@ -1,16 +1,24 @@
 """``armcosim reproduce``: all of Chapter V, linear and nonlinear, with our FMUs and master.
 
-Every experiment (:mod:`cosim.thesis.cases`) is a command on a plant FMU coupled to
-PolePlacementController (or DigitalPolePlacementController) by :mod:`cosim.fmi.master`, plus, where a number is compared, the
-monolithic reference loop of :mod:`cosim.analysis.reference`. The cases run in parallel processes
-through Dask (each process has its own pythonfmu interpreter state); each writes its CSV as it goes
+Every experiment (:mod:`cosim.thesis.cases`) is a command on a plant FMU coupled to a controller FMU by
+:mod:`cosim.fmi.master`, plus, where a number is compared, the monolithic reference loop of
+:mod:`cosim.analysis.reference`. The loops run on the native units (PlanarArmC, PlanarArmLinearC and the
+native controller built for each design: no question of the report depends on which implementation
+of a unit runs), and a few of them once more on the pythonfmu units, to show that the two kinds agree;
+without a C compiler (and without Zig's) everything runs on the pythonfmu units, and the run says so.
+No loop runs twice: every distinct loop is one task, and the studies that need a loop another task
+runs (a reference, a longer run of the same loop) take its result. The tasks run in parallel processes
+through Dask (the FMUs are built first, in the same processes); each writes its CSV as it goes
 (``runs/<case>.csv.partial``, renamed when complete) and, last, ``runs/<case>.json``: the case's
 settings, the identity (GUID, SHA-256) of the FMUs it ran and the SHA-256 of its CSV files, or the
 reason it failed. A rerun loads a completed run instead of simulating it again only if that record
 matches the case, the FMUs and the files (a file that does not is named in a warning and run again),
 so an interrupted reproduction resumes where it stopped and never reuses another case's numbers.
 """
+import concurrent.futures
+import dataclasses
 import math
+import multiprocessing
 import os
 import signal
 import time
@@ -19,32 +27,37 @@ from pathlib import Path
 
 import dask
 import numpy as np
-from dask.diagnostics import ProgressBar
 
-from controller_fmu import digital_design, manipulator_design
-from controller_fmu.digital import METHODS
-from cosim.analysis.coupling import CouplingSetting
+from controller_fmu import THESIS_POLES, manipulator_design
 from cosim.analysis.reference import simulate_reference
-from cosim.analysis.sampled_loop import sampled_loop_radius
 from cosim.errors import CoSimulationError, InputError
 from cosim.fmi.build import build_fmus
 from cosim.fmi.identity import fmu_identity
 from cosim.fmi.results import CsvWriter, read_csv, write_csv
 
-from .cases import chapter_v_cases
-from .experiments import (
-    OUTPUT_INTERVAL,
-    RECORDED_COLUMNS,
-    closed_loop_description,
-    simulate_case,
-    simulate_closed_loop,
+from .cases import DIGITAL_V8_PERIOD, chapter_v_cases, unit_check_cases
+from .chapter_studies import (  # noqa: F401 - the studies' names, as reproduce has always offered them
+    COUPLING_SCHEMES,
+    COUPLING_STEPS,
+    DIGITAL_CASES,
+    DIGITAL_METHODS,
+    DIGITAL_PERIODS,
+    DIGITAL_STOP,
+    UNSETTLED_DEG,
+    coupling_reference,
+    coupling_study,
+    digital_designs,
+    digital_study,
 )
+from .experiments import RECORDED_COLUMNS, case_fmus, simulate_case
+from .native import build_study_units, continuous_controller_fmu, digital_controller_fmu
 from .printed import missing_data
+from .progress import dask_progress
 from .report import write_report
-from .signals import StepCommand
 from .stored import file_sha256, plain, read_json, warn_bad_file, write_json
 
-__all__ = ["run_case", "coupling_study", "digital_study", "reproduce"]
+__all__ = ["run_case", "coupling_study", "digital_study", "reproduce", "COUPLING_SCHEMES", "COUPLING_STEPS",
+           "DIGITAL_PERIODS", "DIGITAL_METHODS", "DIGITAL_CASES", "DIGITAL_STOP", "UNSETTLED_DEG"]
 
 REFERENCE_INTERVAL = 1e-3
 
@@ -54,19 +67,10 @@ RUN_VERSION = 1
 _RUN_FORMAT = "armcosim-run"
 
 
-def _case_fmus(case, fmu_dir):
-    """The FMUs a case runs: (plant, controller) paths."""
-    fmu_dir = Path(fmu_dir)
-    plant = fmu_dir / ("PlanarArm.fmu" if case.plant == "nonlinear" else "PlanarArmLinear.fmu")
-    controller = fmu_dir / ("DigitalPolePlacementController.fmu" if case.controller == "digital"
-                            else "PolePlacementController.fmu")
-    return plant, controller
-
-
 def _run_inputs(case, fmu_dir, identities):
     """What a run depends on besides the code: the case's settings and its FMUs' identities."""
     return {"case": plain(asdict(case)),
-            "fmus": {path.stem: identities[path.stem] for path in _case_fmus(case, fmu_dir)}}
+            "fmus": {path.stem: identities.get(path.stem) for path in case_fmus(case, fmu_dir)}}
 
 
 def run_case(case, fmu_dir, runs_dir, fmu_identities=None, reuse=True):
@@ -93,7 +97,7 @@ def run_case(case, fmu_dir, runs_dir, fmu_identities=None, reuse=True):
     cosim_path = runs_dir / f"{case.name}.csv"
     reference_path = runs_dir / f"{case.name}.reference.csv"
     if fmu_identities is None:
-        fmu_identities = {path.stem: fmu_identity(path) for path in _case_fmus(case, fmu_dir)}
+        fmu_identities = {path.stem: fmu_identity(path) for path in case_fmus(case, fmu_dir)}
     inputs = _run_inputs(case, fmu_dir, fmu_identities)
     stored = _stored_run(record_path, case, inputs) if reuse and record_path.exists() else None
     if stored is not None:
@@ -208,86 +212,59 @@ def _exit_on_interrupt():
     signal.signal(signal.SIGINT, lambda signum, frame: os._exit(130))
 
 
-COUPLING_SCHEMES = (
-    ("held inputs (FMI default)", (0, 0, 0), False),
-    ("linear extrapolation", (1, 1, 1), False),
-    ("quadratic extrapolation", (2, 2, 2), False),
-    ("quadratic + refined start (default)", (2, 2, 2), True),
-)
-COUPLING_STEPS = (1e-4, 2.5e-4, 5e-4, 1e-3)
+def _build(kind, fmu_dir, items=()):
+    """(A task.) Build FMUs into ``fmu_dir``: "python" the pythonfmu units, "native" the native arms
+    (returns None, or why they cannot be built), "designs" the native controllers of ``items``."""
+    if kind == "python":
+        return build_fmus(fmu_dir)
+    if kind == "native":
+        return build_study_units(fmu_dir)
+    for controller, theta_eq, poles, period, method in items:
+        if controller == "digital":
+            digital_controller_fmu(Path(fmu_dir) / "designs", theta_eq, period, method, poles=poles)
+        else:
+            continuous_controller_fmu(Path(fmu_dir) / "designs", theta_eq, poles=poles)
+    return None
 
 
-def coupling_study(scheme, fmu_dir):
-    """Max deviation [deg] from the monolithic loop against the communication step for one scheme
-    (10 deg step of both joints, linear arm, 6 s); ``inf`` where the coupled loop diverges."""
-    name, orders, refine = scheme
-    theta0 = (0.0, 0.0)
-    command = StepCommand(theta0, (math.radians(10.0), math.radians(10.0)))
-    stop = 6.0
-    reference = simulate_reference(theta0, command, stop, 1e-2, plant="linear", design=manipulator_design(0.0))
-    fmu_dir = Path(fmu_dir)
-    rows = []
-    for h in COUPLING_STEPS:
-        system = closed_loop_description(
-            fmu_dir / "PlanarArmLinear.fmu", fmu_dir / "PolePlacementController.fmu", theta0,
-            setting=CouplingSetting(*orders),
-        )
-        try:
-            result = simulate_closed_loop(system, command, stop, comm_step=h, output_interval=1e-2,
-                                          initial_step=min(1e-5, h) if refine else None)
-            error = math.degrees(max(np.max(np.abs(result["theta1"] - reference["theta1"])),
-                                     np.max(np.abs(result["theta2"] - reference["theta2"]))))
-            if not math.isfinite(error) or error > 90:
-                error = math.inf
-        except CoSimulationError:  # a diverging run ends in a non-finite value or an FMU error
-            error = math.inf
-        rows.append((name, h, error))
-    return rows
+def _design_of(case):
+    theta0 = tuple(math.radians(a) for a in case.theta0_deg)
+    period = (case.sample_period or DIGITAL_V8_PERIOD) if case.controller == "digital" else None
+    method = case.design_method if case.controller == "digital" else None
+    return case.controller, theta0, tuple(case.poles), period, method
 
 
-#: The digital study: sample periods [s], methods, and the cases (plant, step [deg]) at theta20 = 0.
-DIGITAL_PERIODS = (1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2)
-DIGITAL_METHODS = METHODS
-DIGITAL_CASES = (("linear", 10.0), ("nonlinear", 10.0), ("linear", 50.0), ("nonlinear", 50.0))
-DIGITAL_STOP = 5.0
-#: A run that ends further than this from its command counts as not settled (unstable) [deg].
-UNSETTLED_DEG = 1.0
+def _study_cases(quick, units):
+    """The cases of the run on these units, and the pythonfmu cases that check the native ones."""
+    cases = [dataclasses.replace(case, units=units) for case in chapter_v_cases(quick)]
+    if units == "native" and not quick:
+        cases += unit_check_cases()
+    return cases
 
 
-def digital_study(method, plant, step_deg, fmu_dir):
-    """The digital controller against the continuous thesis design, for every sample period.
+def _digital_inputs(runs, plant, step_deg):
+    """The reference and the 1 kHz delta run of the digital study's loop, from the runs that have them."""
+    reference = runs.get(f"V8_0_0_{step_deg:g}_{plant}")
+    delta = runs.get(f"D8_0_0_{step_deg:g}_{plant}")
+    return (None if reference is None else reference["reference"],
+            None if delta is None or delta["cosim"] is None else {DIGITAL_V8_PERIOD: delta["cosim"]})
 
-    One method, one plant, one step of both joints at theta20 = 0, 5 s: the max deviation [deg] of
-    the co-simulated loop (DigitalPolePlacementController with held inputs at its sample period)
-    from the monolithic continuous loop, and the spectral radius of the sampled linear loop.
 
-    Returns
-    -------
-    list of dict
-        ``method, plant, step_deg, T, radius, deviation_deg`` (``inf`` where the run diverged or did
-        not settle within UNSETTLED_DEG of the command).
-    """
-    theta0 = (0.0, 0.0)
-    step = math.radians(step_deg)
-    command = StepCommand(theta0, (step, step))
-    reference = simulate_reference(theta0, command, DIGITAL_STOP, OUTPUT_INTERVAL, plant=plant)
-    plant_fmu = Path(fmu_dir) / ("PlanarArm.fmu" if plant == "nonlinear" else "PlanarArmLinear.fmu")
-    rows = []
-    for T in DIGITAL_PERIODS:
-        radius = sampled_loop_radius(digital_design(0.0, T, method=method), theta0)
-        system = closed_loop_description(plant_fmu, Path(fmu_dir) / "DigitalPolePlacementController.fmu", theta0,
-                                         sample_period=T, design_method=method)
-        try:
-            result = simulate_closed_loop(system, command, DIGITAL_STOP, comm_step=T, output_interval=OUTPUT_INTERVAL)
-            deviation = math.degrees(max(float(np.max(np.abs(result[j] - reference[j]))) for j in ("theta1", "theta2")))
-            final = math.degrees(max(abs(result[j][-1] - reference[j][-1]) for j in ("theta1", "theta2")))
-            if not math.isfinite(deviation) or final > UNSETTLED_DEG:
-                deviation = math.inf
-        except CoSimulationError:  # diverged: a non-finite value, or the controller's state overflowed
-            deviation = math.inf
-        rows.append({"method": method, "plant": plant, "step_deg": step_deg, "T": T, "radius": radius,
-                     "deviation_deg": deviation})
-    return rows
+def _digital_task(method, plant, step_deg, fmu_dir, units, reference_run, delta_run):
+    """(A task.) :func:`digital_study` with the loops other tasks ran."""
+    runs = {}
+    if reference_run is not None:
+        runs[f"V8_0_0_{step_deg:g}_{plant}"] = reference_run
+    if delta_run is not None and method == "delta":
+        runs[f"D8_0_0_{step_deg:g}_{plant}"] = delta_run
+    reference, runs_at = _digital_inputs(runs, plant, step_deg)
+    return digital_study(method, plant, step_deg, fmu_dir, reference=reference, runs_at=runs_at, units=units)
+
+
+def _coupling_task(scheme, fmu_dir, units, reference, default_run):
+    """(A task.) :func:`coupling_study` with the reference and Table V.8's run of the default scheme."""
+    return coupling_study(scheme, fmu_dir, reference=reference,
+                          default_run=None if default_run is None else default_run["cosim"], units=units)
 
 
 def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
@@ -309,35 +286,68 @@ def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
     runs_dir.mkdir(parents=True, exist_ok=True)
     fmu_dir = Path(fmu_dir) if fmu_dir else out_dir / "fmus"
     started = time.perf_counter()
-    built = build_fmus(fmu_dir)
-    cases = chapter_v_cases(quick)
-    # longest first, so that two processes finish together
-    cases = sorted(cases, key=lambda case: -case.stop_time * (2 if case.plant == "nonlinear" else 1))
-    identities = {name: fmu_identity(path) for name, path in built.items()}
-    # the stored runs are checked here, so that a bad file is warned about once, in this process
-    stored = {}
-    for case in cases:
-        inputs = _run_inputs(case, fmu_dir, identities)
-        record_path = runs_dir / f"{case.name}.json"
-        run = _stored_run(record_path, case, inputs) if record_path.exists() else None
-        if run is not None:
-            stored[case.name] = run
-    missing = [case for case in cases if case.name not in stored]
-    tasks = [dask.delayed(run_case)(case, fmu_dir, runs_dir, identities, reuse=False) for case in missing]
-    schemes = () if quick else COUPLING_SCHEMES
-    tasks += [dask.delayed(coupling_study)(scheme, fmu_dir) for scheme in schemes]
-    digital = () if quick else [(m, p, s) for m in DIGITAL_METHODS for p, s in DIGITAL_CASES]
-    tasks += [dask.delayed(digital_study)(m, p, s, fmu_dir) for m, p, s in digital]
-    print(f"running {len(tasks)} tasks on {workers} processes ({len(stored)} runs stored and reused) ...")
-    with ProgressBar(dt=1.0):
-        outcomes = dask.compute(*tasks, scheduler="processes", num_workers=workers, initializer=_exit_on_interrupt)
-    coupling_rows = [row for rows in outcomes[len(missing): len(missing) + len(schemes)] for row in rows] or None
-    digital_rows = [row for rows in outcomes[len(missing) + len(schemes):] for row in rows] or None
-    results = {**stored, **{outcome["name"]: outcome for outcome in outcomes[: len(missing)]}}
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=_exit_on_interrupt) as pool:
+        def compute(tasks, phase):
+            with dask_progress(phase):
+                return dask.compute(*tasks, scheduler="processes", pool=pool)
+
+        # the FMUs: the pythonfmu units, the native arms, then the native controller of every design
+        _, why_not = compute([dask.delayed(_build)("python", fmu_dir), dask.delayed(_build)("native", fmu_dir)],
+                             "building the FMUs")
+        units = "native" if why_not is None else "python"
+        if why_not is not None:
+            print(f"reproduce: the native FMUs cannot be built here ({why_not}); running every loop on the "
+                  "pythonfmu units (slower)")
+        cases = _study_cases(quick, units)
+        designs = sorted({_design_of(case) for case in cases if case.units == "native"}, key=repr)
+        if units == "native" and not quick:
+            designs += [("digital", theta_eq, None, T, method) for theta_eq, T, method in digital_designs()]
+        if designs:
+            chunks = [designs[k::workers] for k in range(workers)]
+            compute([dask.delayed(_build)("designs", fmu_dir, [_defaults(d) for d in chunk]) for chunk in chunks],
+                    "building the designs")
+        # longest first, so that the processes finish together
+        cases = sorted(cases, key=lambda case: -case.stop_time * (2 if case.plant == "nonlinear" else 1))
+        paths = {path for case in cases for path in case_fmus(case, fmu_dir)}
+        identities = {path.stem: fmu_identity(path) for path in paths}
+        # the stored runs are checked here, so that a bad file is warned about once, in this process
+        stored = {}
+        for case in cases:
+            record_path = runs_dir / f"{case.name}.json"
+            run = _stored_run(record_path, case, _run_inputs(case, fmu_dir, identities)) if record_path.exists() else None
+            if run is not None:
+                stored[case.name] = run
+        runs = {case.name: stored.get(case.name) or dask.delayed(run_case)(case, fmu_dir, runs_dir, identities,
+                                                                             reuse=False)
+                for case in cases}
+        missing = [case for case in cases if case.name not in stored]
+        tasks = [runs[case.name] for case in missing]
+        coupling, digital = [], []
+        if not quick:
+            reference = dask.delayed(coupling_reference)()
+            coupling = [dask.delayed(_coupling_task)(scheme, fmu_dir, units, reference, runs.get("V8_0_0_10_linear"))
+                        for scheme in COUPLING_SCHEMES]
+            digital = [dask.delayed(_digital_task)(m, p, s, fmu_dir, units, runs.get(f"V8_0_0_{s:g}_{p}"),
+                                                   runs.get(f"D8_0_0_{s:g}_{p}"))
+                       for m in DIGITAL_METHODS for p, s in DIGITAL_CASES]
+        print(f"running {len(tasks) + len(coupling) + len(digital)} tasks on {workers} processes "
+              f"({len(stored)} runs stored and reused; {units} units) ...")
+        outcomes = compute(tasks + coupling + digital, "simulations")
+    done = outcomes[: len(tasks)]
+    coupling_rows = [row for rows in outcomes[len(tasks): len(tasks) + len(coupling)] for row in rows] or None
+    digital_rows = [row for rows in outcomes[len(tasks) + len(coupling):] for row in rows] or None
+    results = {**stored, **{outcome["name"]: outcome for outcome in done}}
     elapsed = time.perf_counter() - started
-    write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=digital_rows)
+    write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=digital_rows, units=units)
     print(
         f"wrote {out_dir / 'report.md'}, {out_dir / 'table_V8.csv'} and {out_dir / 'figures'}: "
         f"simulations {elapsed:.1f} s, in all {time.perf_counter() - started:.1f} s"
     )
     return 0
+
+
+def _defaults(design):
+    """A design key with the thesis' poles where none is given."""
+    controller, theta_eq, poles, period, method = design
+    return controller, theta_eq, THESIS_POLES if poles is None else poles, period, method

@@ -41,9 +41,11 @@ from cosim.errors import CoSimulationError, InputError
 from cosim.fmi.identity import fmu_identity
 from plant_fmu.parameters import TABLE_II_1
 
-from .cases import STOP_TIME, Case
-from .experiments import sample_period_of, simulate_case
+from .cases import STOP_TIME, UNITS, Case
+from .experiments import case_fmus, sample_period_of, simulate_case
 from .metrics import table_v8_record
+from .native import build_study_units
+from .progress import Progress, is_terminal
 from .stored import plain as _plain
 from .stored import read_json, warn_bad_file, write_json
 
@@ -173,13 +175,14 @@ class SweepCase:
         text = json.dumps(_plain(dataclasses.asdict(self)), sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
-    def thesis_cases(self, stop_time=STOP_TIME):
-        """The linear (unless ``linear`` is False) and the nonlinear :class:`~cosim.thesis.cases.Case` of this point."""
+    def thesis_cases(self, stop_time=STOP_TIME, units="python"):
+        """The linear (unless ``linear`` is False) and the nonlinear :class:`~cosim.thesis.cases.Case` of this
+        point, on ``units`` (:data:`cosim.thesis.cases.UNITS`)."""
         common = dict(theta0_deg=(self.theta1, self.theta2), kind="ramp" if self.ramp > 0 else "step",
                       delta_deg=(self.step1, self.step2), duration=self.ramp,
                       stop_time=stop_time, poles=tuple(self.poles), comm_step=self.comm_step, reference=False,
                       payload=self.payload, controller=self.controller, sample_period=self.sample_period,
-                      tau_max=self.tau_max, design_order=self.design_order)
+                      tau_max=self.tau_max, design_order=self.design_order, units=units)
         nonlinear = Case(f"sweep_{self.key()}_nonlinear", plant="nonlinear", **common)
         if not self.linear:
             return (nonlinear,)
@@ -271,9 +274,10 @@ def _valid_payload(mass):
     return True
 
 
-def sweep_row(case, fmu_dir, stop_time=STOP_TIME):
+def sweep_row(case, fmu_dir, stop_time=STOP_TIME, units="python"):
     """Co-simulate a case's linear and nonlinear loops and measure them as Table V.8 does (the linear
-    columns NaN for a case with ``linear`` False).
+    columns NaN for a case with ``linear`` False), on the pythonfmu or the native units
+    (:func:`cosim.thesis.experiments.case_fmus`).
 
     Returns
     -------
@@ -283,7 +287,7 @@ def sweep_row(case, fmu_dir, stop_time=STOP_TIME):
     """
     row = {"key": case.key(), **_plain(dataclasses.asdict(case))}
     runs = {}
-    for thesis_case in case.thesis_cases(stop_time):
+    for thesis_case in case.thesis_cases(stop_time, units):
         try:
             runs[thesis_case.plant] = simulate_case(thesis_case, fmu_dir)
         except (CoSimulationError, InputError) as error:  # diverged, or an FMU refused its inputs
@@ -336,7 +340,7 @@ def _write_csv(path, columns, rows):
 
 
 def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, progress=True, stop_time=STOP_TIME,
-              retry_failed=False):
+              retry_failed=False, units="native"):
     """Run the cases on Dask, writing each finished case at once; resume what is already done.
 
     Parameters
@@ -353,11 +357,17 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
     workers : int, optional
         Worker processes of the local cluster (default: one per core), >= 1.
     progress : bool
-        The plan (cases stored, to compute, a time estimate) and a progress bar on standard error.
+        The plan (cases stored, to compute, a time estimate) and the progress on standard error: a bar
+        on a terminal, elsewhere (a log, CI) one line at every further tenth of the cases.
     stop_time : float
         Simulated time of every run [s], finite and > 0.
     retry_failed : bool
         Run the cases stored as failed (a run that did not reach the end) again.
+    units : {"native", "python"}
+        Which FMUs run the loops: the native C units (PlanarArmC, PlanarArmLinearC, built into
+        ``fmu_dir`` for this machine if missing, and one native controller per design, built into
+        ``fmu_dir/designs`` before the cases run) or the pythonfmu units of ``fmu_dir``. Without a C
+        compiler (and without Zig's) "native" falls back to "python" and says so in one line.
 
     Returns
     -------
@@ -382,11 +392,18 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
         problems.append(f"--stop-time must be a finite number > 0 s; got {stop_time!r}")
     if workers is not None and not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
         problems.append(f"--workers must be a whole number >= 1; got {workers!r}")
+    if units not in UNITS:
+        problems.append(f"units must be one of {', '.join(UNITS)}; got {units!r}")
     if problems:
         raise SweepError(problems)
     fmu_dir = Path(fmu_dir)
     needed = sorted({name for case in cases for name in _CASE_FMUS[case.controller]})
     identities = {name: fmu_identity(fmu_dir / f"{name}.fmu") for name in needed}
+    fmu_names = {}  # case key -> the stems of the FMUs its loops run
+    if units == "native":
+        units = _native_units(fmu_dir, cases, stop_time, identities, fmu_names)
+    for case in cases:
+        fmu_names.setdefault(case.key(), _CASE_FMUS[case.controller])
     if any(case.controller == "digital" and case.sample_period is None for case in cases):
         default = sample_period_of(fmu_dir / "DigitalPolePlacementController.fmu")
         problems = comm_step_problems(sorted({c.comm_step for c in cases if c.controller == "digital"}, key=str),
@@ -405,7 +422,7 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
         path = out_dir / "cases" / f"{key}.json"
         if key in done or not path.exists():
             continue
-        inputs = _inputs(case, stop_time, identities)
+        inputs = _inputs(case, stop_time, identities, fmu_names)
         row, why = _stored_row(path, case, inputs)
         if row is None:
             recomputed[why] = recomputed.get(why, 0) + 1
@@ -420,10 +437,13 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
     if missing:
         cluster = None if scheduler is not None else local_cluster(workers)
         client = Client(scheduler or cluster)
+        lines = None if not progress or is_terminal(sys.stderr) else Progress(
+            "sweep", len(missing), sys.stderr, unit="cases")
         try:
             if progress:
                 _print_plan(cases, missing, recomputed, stop_time, len(client.scheduler_info()["workers"]))
-            futures = [client.submit(sweep_row, case, str(fmu_dir), stop_time, key=f"sweep-{case.key()}", pure=False)
+            futures = [client.submit(sweep_row, case, str(fmu_dir), stop_time, units, key=f"sweep-{case.key()}",
+                                     pure=False)
                        for case in missing]
             by_future = dict(zip(futures, missing))
             # the rows done so far under this sweep's columns (a widened grid may add columns), then
@@ -439,17 +459,19 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
                         row = _failed_row(case, f"{type(error).__name__}: {error}")
                     write_json(out_dir / "cases" / f"{case.key()}.json",
                                {"format": _CASE_FORMAT, "version": RESULT_VERSION, "key": case.key(),
-                                "inputs": _inputs(case, stop_time, identities), "row": row})
+                                "inputs": _inputs(case, stop_time, identities, fmu_names), "row": row})
                     done[case.key()] = row
                     writer.writerow(_csv_row(row, columns))
                     handle.flush()
-                    if progress:
+                    if lines is not None:
+                        lines.advance()
+                    elif progress:
                         _progress(count, len(missing), len(cases) - len(missing), started)
         except KeyboardInterrupt:
             # every finished case is stored; the cluster stops with the cases it was running, which
             # distributed reports at length: nothing of it is news
             logging.getLogger("distributed").setLevel(logging.CRITICAL)
-            if progress:
+            if progress and lines is None:
                 print(file=sys.stderr)
             if cluster is not None:
                 with contextlib.suppress(OSError, TimeoutError):
@@ -459,7 +481,7 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
             client.close()
             if cluster is not None:
                 cluster.close()
-        if progress:
+        if progress and lines is None:
             print(file=sys.stderr)
     rows = [done[case.key()] for case in cases]
     _write_csv(csv_path, columns, rows)
@@ -507,10 +529,32 @@ def _quiet_distributed_logs():
     logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
 
-def _inputs(case, stop_time, identities):
+def _native_units(fmu_dir, cases, stop_time, identities, fmu_names):
+    """Build what the native units need (the arms if missing, every design's controller): "native",
+    with their identities added to ``identities`` and each case's FMUs to ``fmu_names``; or "python"
+    with one line that says why."""
+    arms = [fmu_dir / "PlanarArmC.fmu", fmu_dir / "PlanarArmLinearC.fmu"]
+    why_not = None if all(path.is_file() for path in arms) else build_study_units(fmu_dir)
+    if why_not is not None:
+        print(f"sweep: the native FMUs cannot be built here ({why_not}); running every case on the pythonfmu "
+              "units (slower)", file=sys.stderr)
+        return "python"
+    for case in cases:
+        if case.key() in fmu_names:
+            continue
+        loops = case.thesis_cases(stop_time, "native")  # both loops run the same design
+        paths = {path for loop in loops for path in case_fmus(loop, fmu_dir)}  # a design's controller built here
+        for path in paths:
+            if path.stem not in identities:
+                identities[path.stem] = fmu_identity(path)
+        fmu_names[case.key()] = tuple(sorted(path.stem for path in paths))
+    return "native"
+
+
+def _inputs(case, stop_time, identities, fmu_names):
     """Everything a case's result depends on besides the code: its settings, the stop time, its FMUs."""
     return {"case": _plain(dataclasses.asdict(case)), "stop_time": float(stop_time),
-            "fmus": {name: identities[name] for name in _CASE_FMUS[case.controller]}}
+            "fmus": {name: identities[name] for name in fmu_names[case.key()]}}
 
 
 def _stored_row(path, case, inputs):
