@@ -42,6 +42,7 @@ MODULES = [
     "cosim.thesis.sweep",
     "cosim.thesis.conclusions_tables",
     "cosim.thesis.threshold_search",
+    "cosim.thesis.progress",
 ]
 
 

@@ -46,8 +46,9 @@ class Progress:
     >>> progress = Progress("simulations", 20, out)
     >>> for _ in range(20):
     ...     progress.advance()
-    >>> out.getvalue().splitlines()[0], out.getvalue().splitlines()[-1][:30]
-    ('simulations: 2/20 tasks (10 %)', 'simulations: 20/20 tasks (100 ')
+    >>> lines = out.getvalue().splitlines()
+    >>> len(lines), lines[0].split(",")[0], lines[-1].split(",")[0]
+    (10, 'simulations: 2/20 tasks (10 %)', 'simulations: 20/20 tasks (100 %)')
     """
 
     def __init__(self, phase, total, stream=None, unit="tasks"):
