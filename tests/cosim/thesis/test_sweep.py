@@ -118,12 +118,13 @@ def test_a_rerun_resumes_and_a_widened_grid_adds_only_what_is_missing(fmu_paths,
 
 def test_a_failing_case_is_recorded_and_the_sweep_goes_on(fmu_paths, tmp_path):
     """A communication step beyond the coupling's stable range (2 ms: it diverges from 0.6 ms) makes
-    that case diverge alone: the reason is the FMU's refusal of the non-finite input."""
+    that case diverge alone: the reason is the FMU's refusal of the non-finite input (pythonfmu units)
+    or of a non-finite state (the native arm's fmi2Error: "the loop is unstable")."""
     cases = sweep_cases(comm_step=(5e-4, 2e-3))
     rows = run_sweep(cases, tmp_path, fmu_paths["PlanarArm"].parent, swept={"comm_step"}, workers=2, progress=False,
                      stop_time=STOP)
     assert [row["stable"] for row in rows] == ["Y", "N"]
-    assert "must be finite" in rows[1]["reason"] or "diverge" in rows[1]["reason"], rows[1]["reason"]
+    assert any(word in rows[1]["reason"] for word in ("must be finite", "diverge", "unstable")), rows[1]["reason"]
     assert json.loads((tmp_path / "cases" / f"{cases[1].key()}.json").read_text())["row"]["stable"] == "N"
 
 
@@ -200,13 +201,16 @@ def test_a_stored_case_is_reused_only_for_the_same_stop_time_and_fmus(fmu_paths,
     assert longer == [sweep_row(case, fmu_dir, STOP)] != short  # computed again, at 3 s
     assert json.loads(_case_file(tmp_path / "out", case).read_text())["inputs"]["stop_time"] == STOP
     stamp = _case_file(tmp_path / "out", case).stat().st_mtime_ns
-    with zipfile.ZipFile(fmu_dir / "PlanarArmLinear.fmu", "a") as archive:  # same model, other bytes
+    # the linear arm the case ran: the native one (or, where none can be built, the pythonfmu one)
+    ran = json.loads(_case_file(tmp_path / "out", case).read_text())["inputs"]["fmus"]
+    linear_arm = "PlanarArmLinearC" if "PlanarArmLinearC" in ran else "PlanarArmLinear"
+    with zipfile.ZipFile(fmu_dir / f"{linear_arm}.fmu", "a") as archive:  # same model, other bytes
         archive.writestr("documentation/note.txt", "changed")
     run_sweep([case], tmp_path / "out", fmu_dir, scheduler=scheduler, progress=False, stop_time=STOP)
     stored = json.loads(_case_file(tmp_path / "out", case).read_text())
     assert _case_file(tmp_path / "out", case).stat().st_mtime_ns != stamp
-    assert stored["inputs"]["fmus"]["PlanarArmLinear"]["sha256"] == \
-        hashlib.sha256((fmu_dir / "PlanarArmLinear.fmu").read_bytes()).hexdigest()
+    assert stored["inputs"]["fmus"][linear_arm]["sha256"] == \
+        hashlib.sha256((fmu_dir / f"{linear_arm}.fmu").read_bytes()).hexdigest()
 
 
 def test_recorded_failures_are_run_again_only_with_retry_failed(fmu_paths, tmp_path, scheduler):
