@@ -407,11 +407,12 @@ def _compile_one(command, flags, sources, output, cwd, object_cache=None):
     compile_flags = [f for f in COMPILE_FLAGS if f != "-shared"]
     headers = b"".join(path.name.encode() + path.read_bytes() for path in sorted(cwd.glob("*.h")))
     objects = []
-    for source in [s for s in sources if s.endswith(".c")]:
+    # the generated values differ in every FMU: compiled in the link command (one compiler run fewer)
+    for source in [s for s in sources if s.endswith(".c") and s != VALUES_SOURCE_NAME]:
         full = list(command) + compile_flags + list(flags) + [
             f"-ffile-prefix-map={cwd}=.", "-I.", f"-I{_fmi_include_dir()}", "-c", "-o", f"{source}.o", source]
         cached = None
-        if object_cache is not None and source != VALUES_SOURCE_NAME:
+        if object_cache is not None:
             command_text = repr(full).replace(str(cwd), ".")  # the build folder is a fresh temporary one
             key = hashlib.sha256(command_text.encode() + (cwd / source).read_bytes() + headers).hexdigest()[:24]
             cached = Path(object_cache) / f"{Path(source).stem}-{key}.o"
@@ -425,8 +426,9 @@ def _compile_one(command, flags, sources, output, cwd, object_cache=None):
                 shutil.copyfile(cwd / f"{source}.o", partial)
                 os.replace(partial, cached)
         objects.append(f"{source}.o")
-    full = list(command) + ["-shared"] + list(flags) + ["-o", output, *objects,
-                                                        *[s for s in sources if not s.endswith(".c")]]
+    full = list(command) + list(COMPILE_FLAGS) + list(flags) + [
+        f"-ffile-prefix-map={cwd}=.", "-I.", f"-I{_fmi_include_dir()}", "-o", output, *objects,
+        *[s for s in sources if s == VALUES_SOURCE_NAME or not s.endswith(".c")]]
     _checked(full, _run(full, cwd), cwd / output)
     return (cwd / output).read_bytes()
 

@@ -28,7 +28,8 @@ class CsvWriter:
         self._flush_every = flush_every
 
     def __call__(self, row):
-        self._writer.writerow([repr(float(value)) for value in row[: len(self.columns)]])
+        # what csv.writer writes for numbers (no quoting, "\r\n"), without its per-field dispatch
+        self._file.write(",".join(map(repr, map(float, row[: len(self.columns)]))) + "\r\n")
         self._count += 1
         if self._count % self._flush_every == 0:
             self._file.flush()

@@ -38,7 +38,7 @@ from .signals import StepCommand
 
 __all__ = ["COUPLING_SCHEMES", "COUPLING_STEPS", "COUPLING_STOP", "DIGITAL_PERIODS", "DIGITAL_METHODS",
            "DIGITAL_CASES", "DIGITAL_STOP", "UNSETTLED_DEG", "NOT_SETTLED", "DIVERGED", "UNSTABLE",
-           "coupling_reference", "coupling_study", "digital_study", "digital_designs", "on_grid"]
+           "coupling_reference", "coupling_study", "digital_radii", "digital_study", "digital_designs", "on_grid"]
 
 COUPLING_SCHEMES = (
     ("held inputs (FMI default)", (0, 0, 0), False),
@@ -131,7 +131,13 @@ def digital_designs():
     return [((0.0, 0.0), T, method) for method in DIGITAL_METHODS for T in DIGITAL_PERIODS]
 
 
-def digital_study(method, plant, step_deg, fmu_dir, reference=None, runs_at=None, units="python"):
+def digital_radii(method):
+    """The spectral radius of the sampled linear loop at theta20 = 0 for every sample period of the
+    study, T -> radius: the same for every plant and step of the study, so computed once per method."""
+    return {T: sampled_loop_radius(digital_design(0.0, T, method=method), (0.0, 0.0)) for T in DIGITAL_PERIODS}
+
+
+def digital_study(method, plant, step_deg, fmu_dir, reference=None, runs_at=None, units="python", radii=None):
     """The digital controller against the continuous thesis design, for every sample period.
 
     One method, one plant, one step of both joints at theta20 = 0, 5 s: the max deviation [deg] of
@@ -148,6 +154,8 @@ def digital_study(method, plant, step_deg, fmu_dir, reference=None, runs_at=None
         1 kHz), used instead of running those again.
     units : {"python", "native"}
         DigitalPolePlacementController, or the native controller built for each design.
+    radii : mapping of float to float, optional
+        :func:`digital_radii` of the method (computed if not given).
 
     Returns
     -------
@@ -164,9 +172,10 @@ def digital_study(method, plant, step_deg, fmu_dir, reference=None, runs_at=None
     reference = on_grid(reference, OUTPUT_INTERVAL, DIGITAL_STOP)
     fmu_dir = Path(fmu_dir)
     plant_fmu = fmu_dir / f"{UNIT_PLANTS[(units, plant)]}.fmu"
+    radii = digital_radii(method) if radii is None else radii
     rows = []
     for T in DIGITAL_PERIODS:
-        radius = sampled_loop_radius(digital_design(0.0, T, method=method), theta0)
+        radius = radii[T]
         outcome = None
         try:
             if runs_at and T in runs_at:

@@ -12,6 +12,7 @@ design for the study's loops: built once per distinct design into a folder (the 
 found there again by content (a hash of the design's numbers and of the C sources), so that a study
 builds each design once and a changed design or source is never taken for an old one.
 """
+import functools
 import hashlib
 import json
 import math
@@ -150,6 +151,13 @@ def _floats(values):
     return [float(v) for v in np.ravel(values)]
 
 
+@functools.lru_cache(maxsize=64)
+def _thesis_arm_design(theta2_eq, poles, observer_poles, kv):
+    """:func:`controller_fmu.manipulator_design` of Table II.1's arm, kept: a study asks for the FMU of
+    each design once per loop (to find it), and the design is what takes the time."""
+    return manipulator_design(theta2_eq, poles=list(poles), observer_poles=list(observer_poles), kv=kv)
+
+
 def continuous_controller_fmu(folder, theta_eq, poles=THESIS_POLES, observer_poles=THESIS_OBSERVER_POLES, kv=None,
                               params=None, platforms=None):
     """PolePlacementControllerC for the design at ``theta_eq`` [rad]: built into ``folder`` once, then reused.
@@ -165,7 +173,11 @@ def continuous_controller_fmu(folder, theta_eq, poles=THESIS_POLES, observer_pol
     pathlib.Path
         ``folder/PolePlacementControllerC-<hash of the design and the sources>.fmu``.
     """
-    design = manipulator_design(theta_eq[1], poles=poles, observer_poles=observer_poles, params=params, kv=kv)
+    if params is None:  # the thesis' arm: one design per equilibrium and poles in this process
+        design = _thesis_arm_design(float(theta_eq[1]), tuple(complex(p) for p in poles),
+                                    tuple(complex(p) for p in observer_poles), kv)
+    else:
+        design = manipulator_design(theta_eq[1], poles=poles, observer_poles=observer_poles, params=params, kv=kv)
     Ac, Bc, _, _ = (np.asarray(m, dtype=float) for m in design.compensator.state_space())
     U = np.hstack(design.compensator.output_law())
     values = {"theta1_eq": float(theta_eq[0]), "theta2_eq": float(theta_eq[1])}

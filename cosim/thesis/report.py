@@ -104,11 +104,13 @@ UNIT_TEXT = {
 UNIT_AGREEMENT_RAD = 1e-8
 
 
-def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=None, units="python"):
+def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=None, units="python",
+                 pool=None):
     """Write figures, table_V8.csv and report.md from the case results (and the digital study's rows).
 
     ``units`` is the kind of FMU the loops ran on ("native" or "python"); with "native" the runs of
     :func:`cosim.thesis.cases.unit_check_cases` (pythonfmu) are compared with their native twins.
+    ``pool``: a process pool (``concurrent.futures``) the figures are drawn in, instead of new processes.
     """
     every_result = results
     results = {name: r for name, r in results.items() if r.get("cosim") is not None}  # the failed are listed
@@ -232,7 +234,10 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
             "",
         ]
     (out_dir / "report.md").write_text("\n".join(lines) + "\n")
-    dask.compute(*jobs, scheduler="processes" if workers > 1 else "sync", num_workers=workers)
+    if pool is not None:
+        dask.compute(*jobs, scheduler="processes", pool=pool, chunksize=1)
+    else:
+        dask.compute(*jobs, scheduler="processes" if workers > 1 else "sync", num_workers=workers)
 
 
 def _unit_check_section(lines, results):

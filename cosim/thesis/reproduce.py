@@ -47,6 +47,7 @@ from .chapter_studies import (  # noqa: F401 - the studies' names, as reproduce 
     coupling_reference,
     coupling_study,
     digital_designs,
+    digital_radii,
     digital_study,
 )
 from .experiments import RECORDED_COLUMNS, case_fmus, simulate_case
@@ -250,15 +251,16 @@ def _digital_inputs(runs, plant, step_deg):
             None if delta is None or delta["cosim"] is None else {DIGITAL_V8_PERIOD: delta["cosim"]})
 
 
-def _digital_task(method, plant, step_deg, fmu_dir, units, reference_run, delta_run):
-    """(A task.) :func:`digital_study` with the loops other tasks ran."""
+def _digital_task(method, plant, step_deg, fmu_dir, units, reference_run, delta_run, radii):
+    """(A task.) :func:`digital_study` with the loops other tasks ran and the method's radii."""
     runs = {}
     if reference_run is not None:
         runs[f"V8_0_0_{step_deg:g}_{plant}"] = reference_run
     if delta_run is not None and method == "delta":
         runs[f"D8_0_0_{step_deg:g}_{plant}"] = delta_run
     reference, runs_at = _digital_inputs(runs, plant, step_deg)
-    return digital_study(method, plant, step_deg, fmu_dir, reference=reference, runs_at=runs_at, units=units)
+    return digital_study(method, plant, step_deg, fmu_dir, reference=reference, runs_at=runs_at, units=units,
+                         radii=radii)
 
 
 def _coupling_task(scheme, fmu_dir, units, reference, default_run):
@@ -290,7 +292,7 @@ def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
     with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=_exit_on_interrupt) as pool:
         def compute(tasks, phase):
             with dask_progress(phase):
-                return dask.compute(*tasks, scheduler="processes", pool=pool)
+                return dask.compute(*tasks, scheduler="processes", pool=pool, chunksize=1)
 
         # the FMUs: the pythonfmu units, the native arms, then the native controller of every design
         _, why_not = compute([dask.delayed(_build)("python", fmu_dir), dask.delayed(_build)("native", fmu_dir)],
@@ -307,8 +309,9 @@ def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
             chunks = [designs[k::workers] for k in range(workers)]
             compute([dask.delayed(_build)("designs", fmu_dir, [_defaults(d) for d in chunk]) for chunk in chunks],
                     "building the designs")
-        # longest first, so that the processes finish together
-        cases = sorted(cases, key=lambda case: -case.stop_time * (2 if case.plant == "nonlinear" else 1))
+        # longest first, so that the processes finish together (a pythonfmu loop costs ~50 native ones)
+        cases = sorted(cases, key=lambda case: -case.stop_time * (2 if case.plant == "nonlinear" else 1)
+                       * (50 if case.units == "python" else 1))
         paths = {path for case in cases for path in case_fmus(case, fmu_dir)}
         identities = {path.stem: fmu_identity(path) for path in paths}
         # the stored runs are checked here, so that a bad file is warned about once, in this process
@@ -323,23 +326,27 @@ def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
                 for case in cases}
         missing = [case for case in cases if case.name not in stored]
         tasks = [runs[case.name] for case in missing]
-        coupling, digital = [], []
+        coupling, digital, radii = [], [], {}
         if not quick:
             reference = dask.delayed(coupling_reference)()
             coupling = [dask.delayed(_coupling_task)(scheme, fmu_dir, units, reference, runs.get("V8_0_0_10_linear"))
                         for scheme in COUPLING_SCHEMES]
+            radii = {m: dask.delayed(digital_radii)(m) for m in DIGITAL_METHODS}  # once per method
             digital = [dask.delayed(_digital_task)(m, p, s, fmu_dir, units, runs.get(f"V8_0_0_{s:g}_{p}"),
-                                                   runs.get(f"D8_0_0_{s:g}_{p}"))
+                                                   runs.get(f"D8_0_0_{s:g}_{p}"), radii[m])
                        for m in DIGITAL_METHODS for p, s in DIGITAL_CASES]
-        print(f"running {len(tasks) + len(coupling) + len(digital)} tasks on {workers} processes "
+        studies = len(coupling) + len(digital) + len(radii) + (0 if quick else 1)  # + the coupling reference
+        print(f"running {len(tasks) + studies} tasks on {workers} processes "
               f"({len(stored)} runs stored and reused; {units} units) ...")
         outcomes = compute(tasks + coupling + digital, "simulations")
-    done = outcomes[: len(tasks)]
-    coupling_rows = [row for rows in outcomes[len(tasks): len(tasks) + len(coupling)] for row in rows] or None
-    digital_rows = [row for rows in outcomes[len(tasks) + len(coupling):] for row in rows] or None
-    results = {**stored, **{outcome["name"]: outcome for outcome in done}}
-    elapsed = time.perf_counter() - started
-    write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=digital_rows, units=units)
+        done = outcomes[: len(tasks)]
+        coupling_rows = [row for rows in outcomes[len(tasks): len(tasks) + len(coupling)] for row in rows] or None
+        digital_rows = [row for rows in outcomes[len(tasks) + len(coupling):] for row in rows] or None
+        results = {**stored, **{outcome["name"]: outcome for outcome in done}}
+        elapsed = time.perf_counter() - started
+        with dask_progress("the report and its figures"):  # drawn in the same processes (their imports done)
+            write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=digital_rows,
+                         units=units, pool=pool)
     print(
         f"wrote {out_dir / 'report.md'}, {out_dir / 'table_V8.csv'} and {out_dir / 'figures'}: "
         f"simulations {elapsed:.1f} s, in all {time.perf_counter() - started:.1f} s"
