@@ -11,6 +11,7 @@ path assumes about u matches what the plant applies: with inputs held by both FM
 our extrapolation (any third-party FMU) holds its inputs; then the controller assumes held u on its
 K(s)u path and extrapolates y linearly (7.3e-4 deg at 0.1 ms, 4.3e-3 deg at 0.5 ms on the linear arm).
 """
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -35,6 +36,7 @@ from .native import continuous_controller_fmu, digital_controller_fmu
 
 __all__ = [
     "DEFAULT_COMM_STEP",
+    "model_description",
     "DEFAULT_EXTRAPOLATION_ORDER",
     "RESULT_COLUMNS",
     "CouplingError",
@@ -115,6 +117,20 @@ class CouplingError(InputError):
     """A communication step or extrapolation setting that is known to make the loop diverge."""
 
 
+
+@functools.lru_cache(maxsize=256)
+def _read_description(path, modified_ns, size):
+    return read_model_description(path)
+
+
+def model_description(fmu):
+    """fmpy's ``read_model_description`` of an FMU file, parsed once per version of the file in this
+    process (a study asks a controller's kind, design and sample period for every loop it runs)."""
+    path = Path(fmu)
+    status = path.stat()
+    return _read_description(str(path), status.st_mtime_ns, status.st_size)
+
+
 def controller_start_values(theta_eq, poles=THESIS_POLES, observer_poles=THESIS_OBSERVER_POLES, kv=None):
     """Parameter values of PolePlacementController for a design at ``theta_eq`` [rad]."""
     values = {"theta1_eq": float(theta_eq[0]), "theta2_eq": float(theta_eq[1])}
@@ -136,7 +152,7 @@ def controller_start_values(theta_eq, poles=THESIS_POLES, observer_poles=THESIS_
 
 def plant_offers_extrapolation(plant_fmu):
     """Whether a plant FMU has our ``input_extrapolation_order`` parameter."""
-    names = {v.name for v in read_model_description(str(plant_fmu)).modelVariables}
+    names = {v.name for v in model_description(plant_fmu).modelVariables}
     return "input_extrapolation_order" in names
 
 
@@ -191,7 +207,7 @@ def controller_kind(controller_fmu):
     CouplingError
         If the FMU lacks the interface.
     """
-    variables = {v.name: v for v in read_model_description(str(controller_fmu)).modelVariables}
+    variables = {v.name: v for v in model_description(controller_fmu).modelVariables}
     missing = [name for name in ("v1", "v2", "y1", "y2") if variables.get(name) is None or variables[name].causality != "input"]
     missing += [name for name in ("u1", "u2") if variables.get(name) is None or variables[name].causality != "output"]
     if missing:
@@ -210,7 +226,7 @@ def frozen_design(controller_fmu):
     """The design values frozen into a controller FMU (its constants among the design's parameters:
     PolePlacementControllerC), name -> value; empty for an FMU whose design is made from its parameters."""
     names = set(controller_start_values((0.0, 0.0), kv=1.0))
-    return {v.name: float(v.start) for v in read_model_description(str(controller_fmu)).modelVariables
+    return {v.name: float(v.start) for v in model_description(controller_fmu).modelVariables
             if v.name in names and v.variability == "constant" and v.start is not None}
 
 
@@ -218,7 +234,7 @@ def sample_period_of(controller_fmu, start_values=None):
     """The sample period [s] of a sampled controller FMU (its ``sample_period``), or None."""
     if start_values and "sample_period" in start_values:
         return float(start_values["sample_period"])
-    for variable in read_model_description(str(controller_fmu)).modelVariables:
+    for variable in model_description(controller_fmu).modelVariables:
         if variable.name == "sample_period" and variable.start is not None:
             return float(variable.start)
     return None
