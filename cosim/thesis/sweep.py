@@ -82,9 +82,10 @@ MAX_CASES = 100_000
 #: The smallest communication step a sweep takes [s] (the master's refined start begins at 1e-5 s;
 #: 15 s at 1e-6 s are already 15 million steps per run).
 MIN_COMM_STEP = 1e-6
-#: Wall time per simulated second of one case (its linear and nonlinear run) on one worker [s]:
-#: ``python benchmarks/bench_sweep.py`` measured 22.5 cases of 15 s per minute and worker.
-ESTIMATED_WALL_PER_SECOND = 60.0 / 22.5 / 15.0
+#: Wall time per simulated second of one case (its linear and nonlinear run) on one worker [s], on the
+#: native units: ``python benchmarks/bench_sweep.py`` measured 85 cases of 15 s per minute and worker
+#: (22.5 on the pythonfmu units).
+ESTIMATED_WALL_PER_SECOND = 60.0 / 85.0 / 15.0
 #: The FMUs a case runs, by its controller.
 _CASE_FMUS = {"continuous": ("PlanarArm", "PlanarArmLinear", "PolePlacementController"),
               "digital": ("PlanarArm", "PlanarArmLinear", "DigitalPolePlacementController")}
