@@ -295,8 +295,11 @@ def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
                 return dask.compute(*tasks, scheduler="processes", pool=pool, chunksize=1)
 
         # the FMUs: the pythonfmu units, the native arms, then the native controller of every design
-        _, why_not = compute([dask.delayed(_build)("python", fmu_dir), dask.delayed(_build)("native", fmu_dir)],
-                             "building the FMUs")
+        # the native arms in a worker while this process builds the pythonfmu units (as it always has:
+        # built in a worker during the test suite they came out without their binaries, cause not found)
+        native = pool.submit(_build, "native", fmu_dir)
+        build_fmus(fmu_dir)
+        why_not = native.result()
         units = "native" if why_not is None else "python"
         if why_not is not None:
             print(f"reproduce: the native FMUs cannot be built here ({why_not}); running every loop on the "
