@@ -163,7 +163,9 @@ def pole_placement_controller_c_variables(design_values, calculated_values, real
     """
     table = []
     for var in pole_placement_controller_variables():
-        if var.name == "design_order":  # the frozen design is Ch. IV's (order 6): nothing to choose
+        if var.name == "design_order":  # the frozen design is Ch. IV's: 6 only (another value is refused)
+            table.append(md.integer_parameter(var.name, 6, var.description + "; frozen into this FMU's design at 6",
+                                              min=6, max=6))
             continue
         if var.causality == "parameter" and var.type == "Real":
             table.append(md.real_constant(var.name, design_values[var.name], var.unit,
