@@ -29,6 +29,7 @@ __all__ = [
     "THESIS_POLES",
     "THESIS_OBSERVER_POLES",
     "ManipulatorDesign",
+    "operating_point_problems",
     "manipulator_factorisation",
     "manipulator_design",
     "sigma_from_numerators",
@@ -167,6 +168,34 @@ def validated_pole_triples(poles, problems):
     return triples if len(triples) == 2 else None
 
 
+def operating_point_problems(theta2_eq, kv):
+    """The problems of a design's operating point: the elbow angle and the stepper gain.
+
+    Parameters
+    ----------
+    theta2_eq : float
+        Elbow angle of the equilibrium [rad].
+    kv : float
+        Stepper gain [rad/(V.s)].
+
+    Returns
+    -------
+    list of str
+        One message per bad argument, naming it and what is allowed; empty if both are good.
+
+    Examples
+    --------
+    >>> operating_point_problems(0.0, -1.0)
+    ['kv must be a positive finite number in rad/(V.s); got -1.0']
+    """
+    problems = []
+    if not np.isfinite(theta2_eq):
+        problems.append(f"theta2_eq must be a finite angle in rad; got {theta2_eq!r}")
+    if not (np.isfinite(kv) and kv > 0):
+        problems.append(f"kv must be a positive finite number in rad/(V.s); got {kv!r}")
+    return problems
+
+
 def manipulator_design(
     theta2_eq,
     poles=THESIS_POLES,
@@ -212,11 +241,7 @@ def manipulator_design(
     """
     params = TABLE_II_1 if params is None else params
     kv = params.kv if kv is None else float(kv)
-    problems = []
-    if not np.isfinite(theta2_eq):
-        problems.append(f"theta2_eq must be a finite angle in rad; got {theta2_eq!r}")
-    if not (np.isfinite(kv) and kv > 0):
-        problems.append(f"kv must be a positive finite number in rad/(V.s); got {kv!r}")
+    problems = operating_point_problems(theta2_eq, kv)
     if problems:
         raise DesignError(problems)
     pole_problems = []

@@ -35,7 +35,7 @@ from plant_fmu.parameters import TABLE_II_1
 
 from .design import place
 from .errors import DesignError, InvalidSystemError
-from .manipulator import THESIS_OBSERVER_POLES, THESIS_POLES, ManipulatorDesign
+from .manipulator import THESIS_OBSERVER_POLES, THESIS_POLES, ManipulatorDesign, operating_point_problems
 from .poles import validate_pole_set
 
 __all__ = [
@@ -174,11 +174,7 @@ def fourth_order_design(theta2_eq, poles=REDUCED_POLES, observer_poles=THESIS_OB
     """
     params = TABLE_II_1 if params is None else params
     kv = params.kv if kv is None else float(kv)
-    problems = []
-    if not np.isfinite(theta2_eq):
-        problems.append(f"theta2_eq must be a finite angle in rad; got {theta2_eq!r}")
-    if not (np.isfinite(kv) and kv > 0):
-        problems.append(f"kv must be a positive finite number in rad/(V.s); got {kv!r}")
+    problems = operating_point_problems(theta2_eq, kv)
     if problems:
         raise DesignError(problems)
     poles = validate_pole_set(poles, 4, name="poles")
