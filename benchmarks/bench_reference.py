@@ -5,10 +5,23 @@ Usage::
     python benchmarks/bench_reference.py                 # wall time per simulated second
     python benchmarks/bench_reference.py --table         # + the 14 rows of Table V.8, thesis vs ours
     python benchmarks/bench_reference.py --settling      # + candidate settling-time definitions
+    python benchmarks/bench_reference.py --chapter-v     # + the 38 references of armcosim reproduce
+    python benchmarks/bench_reference.py --chapter-v --save-runs old.npz    # keep their theta1, theta2, u
+    python benchmarks/bench_reference.py --chapter-v --compare-runs old.npz # largest change against those
 
 The timing runs 15 s of the loop at theta = (0, 0) for 10 and 50 deg steps on both joints (output every
 10 ms), for the linear and the nonlinear plant, with LSODA (the default), ``repeat`` times each, and
 reports the best wall time per simulated second. The design is computed once, outside the timing.
+
+``--chapter-v`` times the references of the Chapter V reproduction (every case of ``armcosim
+reproduce`` that has one, run as :func:`cosim.thesis.reproduce.run_case` runs it: output every
+``REFERENCE_INTERVAL``, the case's poles and torque model; designs built outside the clock) and gives
+their total, best of ``repeat``. ``--save-runs`` stores each case's theta1, theta2, u1, u2 in an ``.npz``
+file; ``--compare-runs`` reads such a file (from another version of the code, say) and prints the
+largest difference per quantity over all cases.
+
+The package is imported from ``sys.path``: run with ``PYTHONPATH=<checkout>`` to time a checkout
+rather than the installed copy.
 """
 
 from __future__ import annotations
@@ -76,6 +89,89 @@ def time_loop(stop_time=15.0, output_interval=0.01, repeat=3, method="LSODA"):
     return rows
 
 
+#: Quantities of a reference that ``--save-runs`` keeps and ``--compare-runs`` compares.
+COMPARED_FIELDS = ("theta1", "theta2", "u1", "u2")
+
+
+def chapter_v_references(repeat=3):
+    """Wall time of the monolithic references of the Chapter V reproduction (``armcosim reproduce``).
+
+    Parameters
+    ----------
+    repeat : int
+        Runs of the whole set; the best total is reported (and each case's best).
+
+    Returns
+    -------
+    (list of dict, dict)
+        Per case ``name``, ``plant``, ``torque_model``, ``stop_time`` [s], ``wall_s`` (best of
+        ``repeat``); and the last run's results by case name (structured arrays of
+        :func:`cosim.analysis.reference.simulate_reference`). The best total is the sum of the
+        ``wall_s`` of the best repetition.
+    """
+    from cosim.thesis import reproduce  # the study layer: only for this option
+
+    cases = [case for case in reproduce._study_cases(False, "native") if case.reference]
+    prepared = []
+    for case in cases:
+        theta0 = tuple(math.radians(a) for a in case.theta0_deg)
+        design = manipulator_design(theta0[1], poles=case.poles)
+        prepared.append((case, theta0, design, ("linear", "saturated")[case.torque_model]))
+    best_total, best_walls, results = math.inf, None, {}
+    for _ in range(repeat):
+        walls = []
+        for case, theta0, design, torque_model in prepared:
+            start = time.perf_counter()
+            results[case.name] = simulate_reference(
+                theta0, case.command(), case.stop_time, reproduce.REFERENCE_INTERVAL, plant=case.plant,
+                design=design, torque_model=torque_model,
+            )
+            walls.append(time.perf_counter() - start)
+        if sum(walls) < best_total:
+            best_total, best_walls = sum(walls), walls
+    rows = [
+        {"name": case.name, "plant": case.plant, "torque_model": torque_model, "stop_time": case.stop_time,
+         "wall_s": wall}
+        for (case, _, _, torque_model), wall in zip(prepared, best_walls)
+    ]
+    return rows, results
+
+
+def save_runs(path, results):
+    """Store :data:`COMPARED_FIELDS` and the time of each result in an ``.npz`` file (keys ``case/field``)."""
+    np.savez_compressed(
+        path, **{f"{name}/{field}": result[field] for name, result in results.items()
+                 for field in ("time",) + COMPARED_FIELDS}
+    )
+
+
+def compare_runs(path, results):
+    """Largest difference of each of :data:`COMPARED_FIELDS` per case, between stored runs and ``results``.
+
+    Returns
+    -------
+    dict
+        case -> field -> ``(absolute, largest)``: the largest absolute difference and the stored run's
+        largest magnitude of the field (a loop that diverges, as the saturated 50 deg step does, grows
+        its u to 1e50 V: its differences mean something relative to that). The times must agree
+        exactly and the same cases must be there (``ValueError`` otherwise).
+    """
+    with np.load(path) as stored:
+        names = sorted({key.split("/")[0] for key in stored.files})
+        if names != sorted(results):
+            raise ValueError(f"{path} holds the cases {names}, this run {sorted(results)}")
+        out = {}
+        for name in results:
+            if not np.array_equal(stored[f"{name}/time"], results[name]["time"]):
+                raise ValueError(f"{path}: the output times of {name} differ from this run's")
+            out[name] = {
+                field: (float(np.max(np.abs(stored[f"{name}/{field}"] - results[name][field]))),
+                        float(np.max(np.abs(stored[f"{name}/{field}"]))))
+                for field in COMPARED_FIELDS
+            }
+    return out
+
+
 def table_v8(stop_time=30.0, output_interval=5e-4, band=metrics.SETTLING_BAND, bands=None):
     """Every row of Table V.8 (cosim/thesis/data/table_V8.csv) recomputed with the monolithic loop.
 
@@ -129,12 +225,43 @@ def main(argv=None):
     parser.add_argument("--method", default="LSODA", choices=("LSODA", "Radau", "BDF"))
     parser.add_argument("--table", action="store_true", help="recompute Table V.8")
     parser.add_argument("--settling", action="store_true", help="compare settling-time definitions")
+    parser.add_argument("--chapter-v", action="store_true", help="time the references of armcosim reproduce")
+    parser.add_argument("--save-runs", metavar="NPZ", help="with --chapter-v: store theta1, theta2, u of each case")
+    parser.add_argument("--compare-runs", metavar="NPZ", help="with --chapter-v: largest change against stored runs")
     args = parser.parse_args(argv)
+    if (args.save_runs or args.compare_runs) and not args.chapter_v:
+        parser.error("--save-runs and --compare-runs need --chapter-v")
 
     print(f"monolithic loop, 15 s simulated, output 10 ms, {args.method}, best of {args.repeat}")
     print(f"{'step [deg]':>10} {'plant':>10} {'wall [s]':>9} {'wall per sim. s [ms]':>21}")
     for r in time_loop(repeat=args.repeat, method=args.method):
         print(f"{r['step_deg']:10.0f} {r['plant']:>10} {r['wall_s']:9.3f} {1e3 * r['wall_per_sim_s']:21.2f}")
+
+    if args.chapter_v:
+        rows, results = chapter_v_references(repeat=args.repeat)
+        total = sum(r["wall_s"] for r in rows)
+        print(f"\nreferences of armcosim reproduce: {len(rows)} cases, output every 1 ms, best of {args.repeat}")
+        for kind in (("linear", "linear"), ("nonlinear", "linear"), ("nonlinear", "saturated")):
+            part = [r for r in rows if (r["plant"], r["torque_model"] if r["plant"] == "nonlinear" else "linear") == kind]
+            label = kind[0] if kind[0] == "linear" else f"nonlinear, {kind[1]} torque"
+            print(f"{label:>27}: {len(part):2d} cases, {sum(r['wall_s'] for r in part):7.3f} s "
+                  f"({sum(r['stop_time'] for r in part):.0f} s simulated)")
+        print(f"{'total':>27}: {len(rows):2d} cases, {total:7.3f} s")
+        if args.save_runs:
+            save_runs(args.save_runs, results)
+            print(f"saved theta1, theta2, u1, u2 of {len(results)} cases to {args.save_runs}")
+        if args.compare_runs:
+            differences = compare_runs(args.compare_runs, results)
+            print(f"\nlargest difference from {args.compare_runs}, per case: theta1, theta2 [rad], u1, u2 [V] "
+                  "(and the largest |value| where the loop diverges)")
+            for name, fields in differences.items():
+                cells = " ".join(f"{d:9.2e}" for d, _ in fields.values())
+                big = max(largest for _, largest in fields.values())
+                note = f"   (diverges: |u| up to {big:.1e} V)" if big > 1e3 else ""
+                print(f"{name:>24} {cells}{note}")
+            bounded = [f for f in differences.values() if max(largest for _, largest in f.values()) <= 1e3]
+            print(f"{'largest, bounded cases':>24} " + " ".join(
+                f"{max(f[field][0] for f in bounded):9.2e}" for field in COMPARED_FIELDS))
 
     if args.table or args.settling:
         rows = table_v8(bands=CANDIDATE_BANDS if args.settling else None)

@@ -13,9 +13,12 @@ k3 (:attr:`plant_fmu.parameters.ArmParameters.k1`): the equations below keep the
 
 Two implementations of the same equations live here:
 
-* :func:`state_derivative` (numpy; validated; for scipy integrators, Jacobians, tests);
-* :func:`make_rk4_stepper` (plain Python floats and :mod:`math`; for the FMU's inner loop, where numpy's
-  per-call overhead on tiny arrays would cost more than the arithmetic).
+* :func:`state_derivative` (numpy; validated, vectorised; for Jacobians, tests, and as the reference);
+* the plain-float form in Python floats and :mod:`math` (one definition, :func:`_make_accelerations`),
+  for inner loops where numpy's per-call overhead on tiny arrays would cost more than the arithmetic:
+  :func:`make_state_derivative` (``f(x, u)`` for scipy integrators: the monolithic reference loop of
+  :mod:`cosim.analysis.reference`) and :func:`make_rk4_stepper` (the FMU's step).
+  ``tests/plant_fmu/test_dynamics.py`` checks that it agrees with :func:`state_derivative`.
 """
 
 from __future__ import annotations
@@ -433,6 +436,88 @@ def make_torque_function(params=TABLE_II_1, torque_model="linear"):
     return torques
 
 
+def _make_accelerations(params, torque_model):
+    """The joint accelerations of Eqs. II.2.3-II.2.5 in plain floats: the one plain-float form of the arm.
+
+    Returns ``accel(theta1, theta2, omega1, omega2, x5, x6) -> (theta1'', theta2'')`` with the stepper
+    torques of the drive angles x5, x6 (:func:`make_stepper_torque_law`). The operations are those of
+    the C model (fmu_src/c/planar_arm.c), in the same order, so the two agree to roundoff; the
+    determinant is Eq. II.2.6 expanded, ``k2 k3 - k3^2 - k1^2 cos^2(theta2)``, which has no cancelling
+    terms (``a1 k3 - a2^2`` cancels ``2 k1 k3 cos(theta2)``). No validation (``torque_model`` is
+    checked by the law).
+    """
+    k1, k2, k3, kf = params.k1, params.k2, params.k3, params.kf
+    k23 = k2 * k3 - k3 * k3  # Eq. II.2.6: det = k2 k3 - k3^2 - k1^2 cos^2(theta2)
+    k1sq = k1 * k1
+    two_k1 = 2.0 * k1
+    cos, sin = math.cos, math.sin
+    law = make_stepper_torque_law(params, torque_model)
+
+    def accel(th1, th2, w1, w2, p1, p2):
+        # Eqs. II.2.3-II.2.5 with the stepper torques of the drive angles p1, p2 (Fig. II.1)
+        t1, t2 = law(p1 - th1, p2 - th2)
+        c = cos(th2)
+        ks = k1 * sin(th2)
+        a2 = k3 + k1 * c  # Eq. II.2.4
+        a4 = t1 + ks * w2 * (w2 + 2.0 * w1) - kf * w1
+        a5 = t2 - ks * w1 * w1 - kf * w2
+        inv = 1.0 / (k23 - k1sq * c * c)
+        return (k3 * a4 - a2 * a5) * inv, ((k2 + two_k1 * c) * a5 - a2 * a4) * inv  # II.2.5
+
+    return accel
+
+
+def make_state_derivative(params=TABLE_II_1, torque_model="linear"):
+    """:func:`state_derivative` in plain Python floats: ``x' = f(x, u)`` of Eq. II.3.3 for one state.
+
+    The form for integrators that call the right-hand side one state at a time (scipy's
+    ``solve_ivp``: the monolithic reference loop of :mod:`cosim.analysis.reference`), where numpy's
+    per-call overhead on 6-vectors and the validation of :func:`state_derivative` would cost more
+    than the arithmetic. The equations are the ones :func:`make_rk4_stepper` integrates (one
+    definition, shared); ``tests/plant_fmu/test_dynamics.py`` checks that they agree with
+    :func:`state_derivative` to a few units of roundoff of their terms.
+
+    Parameters
+    ----------
+    params : ArmParameters, optional
+        Arm constants (default Table II.1).
+    torque_model : {"linear", "saturated"}, optional
+        See :func:`joint_torques`.
+
+    Returns
+    -------
+    callable
+        ``f(state, u) -> tuple`` of 6 floats ``(omega1, omega2, theta1'', theta2'', kv u1, kv u2)``
+        for ``state`` a 6-sequence (Eq. II.3.2) and ``u`` a pair of voltages [V]. Python floats are
+        fastest (``array.tolist()``); no validation, no complex values (use :func:`state_derivative`).
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``torque_model`` (allowed values named).
+
+    Examples
+    --------
+    >>> f = make_state_derivative()
+    >>> [round(d, 3) for d in f((0.0, 0.0, 0.0, 0.0, 0.0, 0.0), (0.1, 0.0))]
+    [0.0, 0.0, 0.0, 0.0, 3.42, 0.0]
+    >>> x, u = [0.3, 1.2, 0.5, -0.4, 0.301, 1.19], [0.05, -0.02]
+    >>> bool(np.allclose(f(x, u), state_derivative(x, u), rtol=1e-12, atol=0.0))
+    True
+    """
+    _check_torque_model(torque_model)
+    accel = _make_accelerations(params, torque_model)
+    kv = params.kv
+
+    def derivative(state, u):
+        th1, th2, w1, w2, x5, x6 = state
+        u1, u2 = u
+        f1, f2 = accel(th1, th2, w1, w2, x5, x6)  # Eq. II.2.5
+        return w1, w2, f1, f2, kv * u1, kv * u2  # Eq. II.3.3
+
+    return derivative
+
+
 def make_rk4_stepper(params=TABLE_II_1, torque_model="linear"):
     """Build a fast fixed-step RK4 integrator of Eq. II.3.3 for one communication step.
 
@@ -478,27 +563,12 @@ def make_rk4_stepper(params=TABLE_II_1, torque_model="linear"):
     0.00342
     """
     _check_torque_model(torque_model)
-    k1, k2, k3 = params.k1, params.k2, params.k3
-    kf, kv, ktau, tmax = params.kf, params.kv, params.ktau, params.tau_max
-    k23 = k2 * k3 - k3 * k3  # Eq. II.2.6: det = k2 k3 - k3^2 - k1^2 cos^2(theta2)
-    k1sq = k1 * k1
-    two_k1 = 2.0 * k1
+    kv, ktau, tmax = params.kv, params.ktau, params.tau_max
     saturate = torque_model == "saturated"
     refine = KINK_REFINEMENT
-    cos, sin, ceil, isfinite = math.cos, math.sin, math.ceil, math.isfinite
+    ceil, isfinite = math.ceil, math.isfinite
 
-    law = make_stepper_torque_law(params, torque_model)
-
-    def accel(th1, th2, w1, w2, p1, p2):
-        # Eqs. II.2.3-II.2.5 with the stepper torques of the drive angles p1, p2 (Fig. II.1)
-        t1, t2 = law(p1 - th1, p2 - th2)
-        c = cos(th2)
-        ks = k1 * sin(th2)
-        a2 = k3 + k1 * c  # Eq. II.2.4
-        a4 = t1 + ks * w2 * (w2 + 2.0 * w1) - kf * w1
-        a5 = t2 - ks * w1 * w1 - kf * w2
-        inv = 1.0 / (k23 - k1sq * c * c)
-        return (k3 * a4 - a2 * a5) * inv, ((k2 + two_k1 * c) * a5 - a2 * a4) * inv  # II.2.5
+    accel = _make_accelerations(params, torque_model)
 
     def accel_saturated(th1, th2, w1, w2, p1, p2):
         # accel, and which plateau each torque is on (-1, 0, +1), coded t1 + 3 t2 (the law clips

@@ -18,7 +18,8 @@ stops and restarts there, so no step straddles a discontinuity.
 Plants:
 
 * ``"nonlinear"``: :func:`plant_fmu.dynamics.state_derivative` with ``torque_model`` ``"linear"`` (the
-  thesis' model, Table V.8) or ``"saturated"``.
+  thesis' model, Table V.8) or ``"saturated"``, evaluated in its plain-float form
+  (:func:`plant_fmu.dynamics.make_state_derivative`).
 * ``"linear"``: the linearisation at the initial angles (:func:`plant_fmu.linearization.linearize`),
   ``x' = A (x - x_eq) + B u``, reported in absolute angles like the nonlinear plant (torques
   ``ktau (x5 - theta1)``, linear in the state; tip position by the nonlinear forward kinematics of the
@@ -38,7 +39,7 @@ from scipy.integrate import solve_ivp
 
 from controller_fmu.manipulator import manipulator_design
 from cosim.errors import InputError
-from plant_fmu.dynamics import joint_torques, state_derivative, torque_angle
+from plant_fmu.dynamics import joint_torques, make_state_derivative, state_derivative, torque_angle
 from plant_fmu.kinematics import forward_kinematics
 from plant_fmu.linearization import linearize
 from plant_fmu.parameters import TABLE_II_1
@@ -159,6 +160,19 @@ class ClosedLoop:
         else:
             jac[:6, :] += self.Bp @ du_dz
         self._jac_constant = jac
+        # rhs: every linear part of the loop as one affine map of the deviations from rest,
+        # z - z_eq and v - theta_eq (both exactly zero at rest, where z' is then exactly zero). With
+        # u = MG (v - theta_eq) + du_dz (z - z_eq) (Fig. I.2 solved for u) substituted into
+        # xc' = Ac xc + Bu u + By (y - theta_eq), the map gives z' itself for the linear plant (its
+        # Jacobian and B MG), and [u, xc'] for the nonlinear one, whose arm then takes u.
+        self.z_eq = np.concatenate([self.x_eq, np.zeros(self.nc)])
+        du_dv = self.MG
+        dxc_dv = self.Bu @ du_dv
+        if plant == "linear":
+            self._map_z, self._map_v = jac, np.vstack([self.B @ du_dv, dxc_dv])
+        else:
+            self._map_z, self._map_v = np.vstack([du_dz, jac[6:]]), np.vstack([du_dv, dxc_dv])
+            self._arm = make_state_derivative(params, torque_model)
 
     def control(self, z, v):
         """Plant input ``u`` [V] for loop state(s) ``z`` and command(s) ``v`` [rad].
@@ -188,15 +202,18 @@ class ClosedLoop:
         Returns
         -------
         numpy.ndarray, shape (10,)
+
+        Notes
+        -----
+        The arm's part is :func:`plant_fmu.dynamics.make_state_derivative` (plain floats: numpy on
+        6-vectors would cost more than the arithmetic), the rest one precomputed affine map.
         """
-        x, xc = z[:6], z[6:]
-        u = self.MG @ (v - self.theta_eq) + self.MC @ xc + self.MDy @ (x[0:2] - self.theta_eq)
+        z = np.asarray(z, dtype=float)
+        linear = self._map_z @ (z - self.z_eq) + self._map_v @ (np.asarray(v, dtype=float) - self.theta_eq)
         if self.plant == "linear":
-            dx = self.A @ (x - self.x_eq) + self.B @ u
-        else:
-            dx = state_derivative(x, u, self.params, self.torque_model)
-        dxc = self.Ac @ xc + self.Bu @ u + self.By @ (x[0:2] - self.theta_eq)
-        return np.concatenate([dx, dxc])
+            return linear
+        u1, u2, *dxc = linear.tolist()
+        return np.array(self._arm(z[:6].tolist(), (u1, u2)) + tuple(dxc))  # Eq. II.3.3
 
     def jacobian(self, z):
         """Jacobian ``d z' / d z`` of :meth:`rhs` (the command does not depend on z).
@@ -244,6 +261,20 @@ def _check_command(command, problems):
         )
     elif not (np.all(np.isfinite(single)) and np.all(np.isfinite(several))):
         problems.append("command(t) must be finite")
+
+
+def _last_value_kept(command):
+    """``command``, evaluated once for a time asked again in a row (a solver calls the right-hand side
+    at one time for each corrector iteration and for a difference Jacobian's columns)."""
+    last_time, last_value = None, None
+
+    def command_at(t):
+        nonlocal last_time, last_value
+        if t != last_time:
+            last_value, last_time = command(t), t
+        return last_value
+
+    return command_at
 
 
 def _output_times(stop_time, output_interval):
@@ -359,15 +390,16 @@ def simulate_reference(
     times = _output_times(stop_time, output_interval)
     cuts = sorted({float(b) for b in getattr(command, "breakpoints", ()) if 0.0 < b < stop_time})
     edges = [0.0] + cuts + [stop_time]
-    z = np.concatenate([loop.x_eq, np.zeros(loop.nc)])
+    z = loop.z_eq.copy()
     states = np.empty((z.size, times.size))
+    command_at = _last_value_kept(command)
     for a, b in zip(edges[:-1], edges[1:]):
         if b - a <= 0.0:
             continue
         before_end = np.nextafter(b, -math.inf)
 
         def fun(t, zz, _end=before_end):
-            return loop.rhs(zz, command(min(t, _end)))
+            return loop.rhs(zz, command_at(min(t, _end)))
 
         last = b == stop_time
         in_piece = (times >= a) & ((times <= b) if last else (times < b))

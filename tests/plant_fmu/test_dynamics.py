@@ -17,6 +17,7 @@ from plant_fmu.dynamics import (
     torque_angle,
     joint_torques,
     make_rk4_stepper,
+    make_state_derivative,
     make_torque_function,
     mass_matrix,
     state_derivative,
@@ -205,6 +206,7 @@ def test_unknown_torque_model_names_the_allowed_values():
     for call in (lambda: joint_torques(np.zeros(6), torque_model="sine"),
                  lambda: state_derivative(np.zeros(6), [0, 0], torque_model="sine"),
                  lambda: make_rk4_stepper(torque_model="sine"),
+                 lambda: make_state_derivative(torque_model="sine"),
                  lambda: make_torque_function(torque_model="sine")):
         with pytest.raises(ValueError, match="'linear', 'saturated'.*'sine'"):
             call()
@@ -215,6 +217,61 @@ def test_fast_torque_function_matches(model):
     torques = make_torque_function(torque_model=model)
     for x in _random_states(10, seed=5):
         np.testing.assert_allclose(torques(tuple(x)), joint_torques(x, torque_model=model), rtol=1e-14)
+
+
+def _roundoff_scale(x, u, f, p):
+    """What roundoff can make of theta1'', theta2'' (Eqs. II.2.3-II.2.6), in units of eps.
+
+    Both forms evaluate the same sums in another order (a4 with w2 (w2 + 2 w1) or w2^2 + 2 w1 w2, the
+    determinant expanded or as a1 k3 - a2^2) and take cos, sin from different libraries (each within
+    an ulp). Each sum's error is then at most a few eps times the sum of its terms' magnitudes, and
+    ``N / D`` inherits ``|dN| / D + |f| |dD| / D``. The torques are the same operations in both.
+    """
+    k1, k2, k3, kf = p.k1, p.k2, p.k3, p.kf
+    th2, w1, w2 = x[1], x[2], x[3]
+    tau = joint_torques(x, p, "linear")  # |tau| bounds the saturated torque too
+    c, s = abs(math.cos(th2)), abs(math.sin(th2))
+    a1, a2 = k2 + 2 * k1 * c, k3 + k1 * c  # magnitudes of the terms of Eq. II.2.4
+    a4 = abs(tau[0]) + k1 * s * (w2 * w2 + 2 * abs(w1 * w2)) + kf * abs(w1)
+    a5 = abs(tau[1]) + k1 * s * w1 * w1 + kf * abs(w2)
+    det = k2 * k3 - k3 * k3 - (k1 * math.cos(th2)) ** 2  # Eq. II.2.6
+    det_terms = a1 * k3 + a2 * a2
+    return (
+        (k3 * a4 + a2 * a5 + abs(f[2]) * det_terms) / det,
+        (a1 * a5 + a2 * a4 + abs(f[3]) * det_terms) / det,
+    )
+
+
+@pytest.mark.parametrize("model", ["linear", "saturated"])
+def test_fast_state_derivative_matches_state_derivative(model):
+    """make_state_derivative (plain floats, the reference loop's and the FMU's form) against
+    state_derivative (numpy): rates and drive rates identical (the same operation), accelerations
+    within 16 eps of the magnitudes of the terms that make them (``_roundoff_scale``), over theta2
+    around the circle (the multiples of pi/4 included), lags on the linear branch, at the plateau's
+    edge and far on both plateaus."""
+    p = TABLE_II_1
+    f = make_state_derivative(p, model)
+    rng = np.random.default_rng(RNG_SEED)
+    edge = p.tau_max / p.ktau
+    lags = edge * np.array([0.0, 0.3, -0.7, 1.0, -1.0, 1.0 + 1e-9, 2.5, -40.0])
+    eps = np.finfo(float).eps
+    plateau = 0
+    for th2 in np.linspace(-2 * math.pi, 2 * math.pi, 33):
+        for lag1 in lags:
+            lag2 = rng.choice(lags)
+            th1 = rng.uniform(-math.pi, math.pi)
+            w1, w2 = rng.uniform(-6.0, 6.0, 2)
+            x = np.array([th1, th2, w1, w2, th1 + lag1, th2 + lag2])
+            u = rng.uniform(-0.5, 0.5, 2)
+            expected = state_derivative(x, u, p, model)
+            fast = f(x.tolist(), u.tolist())
+            assert len(fast) == 6 and all(type(d) is float for d in fast)
+            assert [fast[k] for k in (0, 1, 4, 5)] == expected[[0, 1, 4, 5]].tolist()
+            scale = _roundoff_scale(x, u, expected, p)
+            for k in (2, 3):
+                assert abs(fast[k] - expected[k]) <= 16 * eps * scale[k - 2], (model, th2, lag1, lag2, k)
+            plateau += abs(p.ktau * lag1) > p.tau_max
+    assert plateau > 0  # the plateaus were visited
 
 
 def test_electrical_torque_angle():

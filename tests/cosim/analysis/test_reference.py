@@ -214,3 +214,53 @@ def test_jacobian_matches_finite_differences(designs, plant):
         [(loop.rhs(z + h * e, v) - loop.rhs(z - h * e, v)) / (2 * h) for e in np.eye(10)]
     )
     assert np.allclose(loop.jacobian(z), numeric, rtol=1e-6, atol=1e-5)
+
+
+@pytest.mark.parametrize("plant, torque_model", [("linear", "linear"), ("nonlinear", "linear"), ("nonlinear", "saturated")])
+def test_rhs_is_the_loop_of_figure_i2(designs, plant, torque_model):
+    """ClosedLoop.rhs against the loop assembled here, block by block: u from Fig. I.2 (the
+    compensator's output law), the arm from state_derivative (numpy) or A (x - x_eq) + B u, and the
+    compensator's x_c' = A_c x_c + B_u u + B_y (y - theta_eq) of its state-space realisation.
+
+    The rhs evaluates the same sums in another order (one precomputed affine map), so each entry is
+    within a few eps of the sum of the magnitudes of its terms; 64 eps of that is the bound. Also:
+    exactly zero at rest (drives aligned, v = theta_eq, compensator at zero)."""
+    from cosim.analysis.reference import ClosedLoop
+    from plant_fmu.dynamics import state_derivative
+    from plant_fmu.linearization import linearize
+
+    theta_eq = np.array([0.2, 0.7])
+    design = designs(40.0)
+    loop = ClosedLoop(theta_eq, design, params=TABLE_II_1, plant=plant, torque_model=torque_model)
+    Ac, Bc, _, _ = (np.asarray(m, dtype=float) for m in design.compensator.state_space())
+    Bu, By = Bc[:, :2], Bc[:, 2:]
+    MC, MDy, MG = (np.asarray(m, dtype=float) for m in design.compensator.output_law())
+    A, B, _, _ = linearize(theta_eq[0], theta_eq[1], TABLE_II_1)
+    x_eq = np.concatenate([theta_eq, [0.0, 0.0], theta_eq])
+    rest = np.concatenate([x_eq, np.zeros(4)])
+    assert np.all(loop.rhs(rest, theta_eq) == 0.0)
+
+    rng = np.random.default_rng(17)
+    eps = np.finfo(float).eps
+    for _ in range(20):
+        z = rest + rng.standard_normal(10) * np.array([0.3, 0.3, 2.0, 2.0, 0.3, 0.3, 50.0, 50.0, 50.0, 50.0])
+        v = theta_eq + rng.uniform(-0.5, 0.5, 2)
+        x, xc, y_dev, v_dev = z[:6], z[6:], z[:2] - theta_eq, v - theta_eq
+        u = MG @ v_dev + MC @ xc + MDy @ y_dev  # Fig. I.2 solved for u
+        u_terms = abs(MG) @ abs(v_dev) + abs(MC) @ abs(xc) + abs(MDy) @ abs(y_dev)
+        dxc = Ac @ xc + Bu @ u + By @ y_dev
+        dxc_terms = abs(Ac) @ abs(xc) + abs(Bu) @ u_terms + abs(By) @ abs(y_dev)
+        if plant == "linear":
+            dx = A @ (x - x_eq) + B @ u
+            dx_terms = abs(A) @ abs(x - x_eq) + abs(B) @ u_terms
+        else:
+            dx = state_derivative(x, u, TABLE_II_1, torque_model)
+            # x5', x6' = kv u; the accelerations do not depend on u: that the arm sees this state is
+            # checked below, how close its plain-float form comes to state_derivative is test_dynamics'
+            dx_terms = np.concatenate([[0.0, 0.0, np.inf, np.inf], TABLE_II_1.kv * u_terms])
+        expected = np.concatenate([dx, dxc])
+        bound = 64 * eps * np.concatenate([dx_terms, dxc_terms])
+        got = loop.rhs(z, v)
+        assert np.all(np.abs(got - expected) <= bound)
+        if plant == "nonlinear":
+            np.testing.assert_allclose(got[2:4], expected[2:4], rtol=1e-10, atol=0.0)
