@@ -2,9 +2,10 @@
 
 Plant (6 states, Eq. II.3.2) and compensator (4 states, the realisation of
 ``w = Q^-1(s)[K(s) u + H(s) y]`` by :meth:`controller_fmu.design.Compensator.state_space`) are stacked
-into one state ``z = [x (6), xc (4)]`` and integrated with :func:`scipy.integrate.solve_ivp` (LSODA by
-default, rtol 1e-10, atol 1e-12, an analytic Jacobian). The compensator's direct feedthrough from y is
-no difficulty here: at every instant
+into one state ``z = [x (6), xc (4)]`` and integrated by scipy's ODEPACK LSODA (by default; through
+:func:`scipy.integrate.odeint`, rtol 1e-10, atol 1e-12, an analytic Jacobian) or by Radau or BDF
+(:func:`scipy.integrate.solve_ivp`). The compensator's direct feedthrough from y is no difficulty
+here: at every instant
 
     u = G (v - theta_eq) + Cc xc + Dc_y (y - theta_eq)          (Fig. I.2, Eq. IV.2.5)
 
@@ -33,9 +34,10 @@ from __future__ import annotations
 
 import math
 import numbers
+import warnings
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import ODEintWarning, odeint, solve_ivp
 
 from controller_fmu.manipulator import manipulator_design
 from cosim.errors import InputError
@@ -69,6 +71,8 @@ DEFAULT_ATOL = 1.0e-12
 #: features of smooth commands (the straight line) and keeps dense output fine. Breakpoints of the
 #: command are integration boundaries anyway.
 DEFAULT_MAX_STEP = 0.01
+#: LSODA's limit of steps between two output times (``odeint``'s ``mxstep``): none, as in ``solve_ivp``.
+_UNLIMITED_STEPS = 2**31 - 1
 
 RESULT_FIELDS = (
     "time",
@@ -263,18 +267,18 @@ def _check_command(command, problems):
         problems.append("command(t) must be finite")
 
 
-def _last_value_kept(command):
-    """``command``, evaluated once for a time asked again in a row (a solver calls the right-hand side
-    at one time for each corrector iteration and for a difference Jacobian's columns)."""
-    last_time, last_value = None, None
+class _LastCommand:
+    """``command(t)``, evaluated once for a time asked again in a row (a solver calls the right-hand
+    side at one time for each corrector iteration and for a difference Jacobian's columns);
+    ``time`` is the last time asked."""
 
-    def command_at(t):
-        nonlocal last_time, last_value
-        if t != last_time:
-            last_value, last_time = command(t), t
-        return last_value
+    def __init__(self, command):
+        self.command, self.time, self.value = command, None, None
 
-    return command_at
+    def __call__(self, t):
+        if t != self.time:
+            self.value, self.time = self.command(t), t
+        return self.value
 
 
 def _output_times(stop_time, output_interval):
@@ -332,7 +336,8 @@ def simulate_reference(
     rtol, atol : float, optional
         Tolerances of the solver (:data:`DEFAULT_RTOL`, :data:`DEFAULT_ATOL`).
     method : {"LSODA", "Radau", "BDF"}, optional
-        scipy solver; all use the analytic Jacobian where it exists.
+        scipy solver (LSODA through :func:`scipy.integrate.odeint`, the others through
+        :func:`scipy.integrate.solve_ivp`); all use the analytic Jacobian where it exists.
 
     Returns
     -------
@@ -392,7 +397,7 @@ def simulate_reference(
     edges = [0.0] + cuts + [stop_time]
     z = loop.z_eq.copy()
     states = np.empty((z.size, times.size))
-    command_at = _last_value_kept(command)
+    command_at = _LastCommand(command)
     for a, b in zip(edges[:-1], edges[1:]):
         if b - a <= 0.0:
             continue
@@ -404,26 +409,49 @@ def simulate_reference(
         last = b == stop_time
         in_piece = (times >= a) & ((times <= b) if last else (times < b))
         t_eval = np.unique(np.concatenate([times[in_piece], [a, b]]))
-        solution = solve_ivp(
-            fun,
-            (a, b),
-            z,
-            method=method,
-            t_eval=t_eval,
-            rtol=rtol,
-            atol=atol,
-            max_step=max_step,
-            jac=(lambda t, zz: loop.jacobian(zz)) if use_jacobian else None,
-        )
-        if not solution.success:
+        jac = (lambda t, zz: loop.jacobian(zz)) if use_jacobian else None
+        y, failure = _integrate_piece(fun, jac, a, b, z, t_eval, method, rtol, atol, max_step)
+        if failure is None and not np.all(np.isfinite(y)):
+            failure = f"the loop state is not finite from t = {t_eval[np.argmin(np.all(np.isfinite(y), axis=0))]} s"
+        if failure is not None:
             raise IntegrationError(
-                f"{method} failed on [{a}, {b}] s at t = {solution.t[-1] if solution.t.size else a} s: "
-                f"{solution.message}"
+                f"{method} failed on [{a}, {b}] s (the right-hand side last evaluated at t = {command_at.time} s): "
+                f"{failure}"
             )
         indices = np.searchsorted(t_eval, times[in_piece])
-        states[:, in_piece] = solution.y[:, indices]
-        z = solution.y[:, -1]
+        states[:, in_piece] = y[:, indices]
+        z = y[:, -1]
     return _result(loop, command, times, states)
+
+
+def _integrate_piece(fun, jac, a, b, z, t_eval, method, rtol, atol, max_step):
+    """The solution on one piece [a, b] (no breakpoint inside) at the times ``t_eval`` (from a to b).
+
+    LSODA runs through :func:`scipy.integrate.odeint`: the ODEPACK LSODA that ``solve_ivp`` steps from
+    Python, with the same tolerances, ``hmax = max_step`` and ``tcrit = b`` (never past b), its step
+    loop and output interpolation (from its Nordsieck history) in compiled code. For this 10-state
+    loop ``solve_ivp``'s Python step loop and dense output cost more than the right-hand side
+    (``python benchmarks/bench_reference.py --chapter-v``). The other methods run through
+    ``solve_ivp``.
+
+    Returns
+    -------
+    (numpy.ndarray, str or None)
+        The states, shape (n, len(t_eval)), and the solver's message if it failed (the states are then
+        not to be used).
+    """
+    if method == "LSODA":
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", ODEintWarning)  # odeint reports a failure only by this warning
+            try:
+                y = odeint(fun, z, t_eval, Dfun=jac, tfirst=True, rtol=rtol, atol=atol, hmax=max_step,
+                           tcrit=[b], mxstep=_UNLIMITED_STEPS)
+            except ODEintWarning as error:
+                return None, str(error).split(" Run with full_output")[0]  # odeint's advice: not ours
+        return y.T, None
+    solution = solve_ivp(fun, (a, b), z, method=method, t_eval=t_eval, rtol=rtol, atol=atol, max_step=max_step,
+                         jac=jac)
+    return solution.y, (None if solution.success else solution.message)
 
 
 def _result(loop, command, times, states):

@@ -17,7 +17,13 @@ import scipy.signal
 from controller_fmu import manipulator_design
 from cosim.thesis import metrics
 from cosim.thesis.printed import THESIS_DATA
-from cosim.analysis.reference import RESULT_FIELDS, RESULT_UNITS, ReferenceInputError, simulate_reference
+from cosim.analysis.reference import (
+    RESULT_FIELDS,
+    RESULT_UNITS,
+    IntegrationError,
+    ReferenceInputError,
+    simulate_reference,
+)
 from cosim.thesis.signals import RampCommand, StepCommand, StraightLineCommand, step_command_deg
 from plant_fmu.parameters import TABLE_II_1
 
@@ -199,6 +205,15 @@ def test_invalid_arguments_are_named():
     with pytest.raises(ReferenceInputError, match="command"):
         simulate_reference((0.0, 0.0), lambda t: (0.0, 0.0), 1.0, 0.1)
     assert issubclass(ReferenceInputError, ValueError)
+
+
+def test_solver_failure_is_an_error_naming_the_piece(designs):
+    """Tolerances LSODA cannot meet once the arm moves (the piece at rest before the step is exact): an
+    IntegrationError with the method, the piece and LSODA's reason, never the uninitialised output
+    rows of a failed run."""
+    command = StepCommand((0.0, 0.0), (0.1, 0.1), step_time=0.5)
+    with pytest.raises(IntegrationError, match=r"LSODA failed on \[0.5, 1.0\] s .*tolerances too small"):
+        simulate_reference((0.0, 0.0), command, 1.0, 0.1, design=designs(0.0), rtol=1e-16, atol=1e-30)
 
 
 @pytest.mark.parametrize("plant", ["linear", "nonlinear"])
