@@ -437,15 +437,9 @@ def make_torque_function(params=TABLE_II_1, torque_model="linear"):
 
 
 def _make_accelerations(params, torque_model):
-    """The joint accelerations of Eqs. II.2.3-II.2.5 in plain floats: the one plain-float form of the arm.
-
-    Returns ``accel(theta1, theta2, omega1, omega2, x5, x6) -> (theta1'', theta2'')`` with the stepper
-    torques of the drive angles x5, x6 (:func:`make_stepper_torque_law`). The operations are those of
-    the C model (fmu_src/c/planar_arm.c), in the same order, so the two agree to roundoff; the
-    determinant is Eq. II.2.6 expanded, ``k2 k3 - k3^2 - k1^2 cos^2(theta2)``, which has no cancelling
-    terms (``a1 k3 - a2^2`` cancels ``2 k1 k3 cos(theta2)``). No validation (``torque_model`` is
-    checked by the law).
-    """
+    """``accel(theta1, theta2, omega1, omega2, x5, x6) -> (theta1'', theta2'')``, Eqs. II.2.3-II.2.5 in
+    plain floats with the torques of the drive angles x5, x6: the one plain-float form of the arm. The
+    operations of fmu_src/c/planar_arm.c, in its order (the two agree to roundoff). No validation."""
     k1, k2, k3, kf = params.k1, params.k2, params.k3, params.kf
     k23 = k2 * k3 - k3 * k3  # Eq. II.2.6: det = k2 k3 - k3^2 - k1^2 cos^2(theta2)
     k1sq = k1 * k1
@@ -470,12 +464,11 @@ def _make_accelerations(params, torque_model):
 def make_state_derivative(params=TABLE_II_1, torque_model="linear"):
     """:func:`state_derivative` in plain Python floats: ``x' = f(x, u)`` of Eq. II.3.3 for one state.
 
-    The form for integrators that call the right-hand side one state at a time (scipy's
-    ``solve_ivp``: the monolithic reference loop of :mod:`cosim.analysis.reference`), where numpy's
-    per-call overhead on 6-vectors and the validation of :func:`state_derivative` would cost more
-    than the arithmetic. The equations are the ones :func:`make_rk4_stepper` integrates (one
-    definition, shared); ``tests/plant_fmu/test_dynamics.py`` checks that they agree with
-    :func:`state_derivative` to a few units of roundoff of their terms.
+    For integrators that call the right-hand side one state at a time (the monolithic reference loop
+    of :mod:`cosim.analysis.reference`), where numpy on 6-vectors and the validation of
+    :func:`state_derivative` would cost more than the arithmetic. The equations are the ones
+    :func:`make_rk4_stepper` integrates (one definition, shared); ``tests/plant_fmu/test_dynamics.py``
+    checks them against :func:`state_derivative` to a few units of roundoff of their terms.
 
     Parameters
     ----------
