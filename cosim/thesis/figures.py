@@ -17,6 +17,38 @@ def _pyplot():
     return plt
 
 
+#: A time series is drawn through at most this many bins of its samples (:func:`_envelope`).
+ENVELOPE_BINS = 1000
+
+
+def _envelope(time, values, bins=ENVELOPE_BINS):
+    """The samples of ``values`` (over increasing ``time``) that draw the same line at screen resolution.
+
+    Splits the samples into ``bins`` runs of consecutive indices and keeps, of each, the first, the last,
+    the smallest and the largest (in order): every extreme and every jump of the full series is drawn,
+    through at most ``4 bins`` points instead of all of them (a 15 s run at 1 ms has 15001; a panel is
+    some 450 pixels wide). Shorter series are returned as they are.
+    """
+    time = np.asarray(time)
+    values = np.asarray(values)
+    count = len(values)
+    if count <= 4 * bins:
+        return time, values
+    width = -(-count // bins)
+    rows = -(-count // width)
+    padded = np.concatenate([values, np.full(rows * width - count, values[-1])]).reshape(rows, width)
+    starts = np.arange(rows) * width
+    keep = np.concatenate([starts, np.minimum(starts + width - 1, count - 1),
+                           starts + np.argmin(padded, axis=1), starts + np.argmax(padded, axis=1)])
+    keep = np.unique(np.minimum(keep, count - 1))
+    return time[keep], values[keep]
+
+
+def _plot_series(axis, time, values, *args, **kwargs):
+    """``axis.plot`` of a time series through its :func:`_envelope`."""
+    return axis.plot(*_envelope(time, values), *args, **kwargs)
+
+
 def _save(plt, figure, path):
     """Write the figure to ``path`` (PNG, 90 dpi) and close it."""
     figure.savefig(path, dpi=90)
@@ -52,11 +84,11 @@ def four_panel_figure(linear, nonlinear, path, title, tau_max=4.3, command=None,
     plt = _pyplot()
     figure, axes = plt.subplots(2, 2, figsize=(11, 7.5), constrained_layout=True)
     for axis, result, name in ((axes[0, 0], linear, "(a) " + labels[0]), (axes[0, 1], nonlinear, "(b) " + labels[1])):
-        axis.plot(result["time"], np.degrees(result["theta1"]), label="theta1")
-        axis.plot(result["time"], np.degrees(result["theta2"]), label="theta2")
+        _plot_series(axis, result["time"], np.degrees(result["theta1"]), label="theta1")
+        _plot_series(axis, result["time"], np.degrees(result["theta2"]), label="theta2")
         if command is not None:
-            axis.plot(command[0], np.degrees(command[1]), "k--", linewidth=0.8, label="v1")
-            axis.plot(command[0], np.degrees(command[2]), "k:", linewidth=0.8, label="v2")
+            _plot_series(axis, command[0], np.degrees(command[1]), "k--", linewidth=0.8, label="v1")
+            _plot_series(axis, command[0], np.degrees(command[2]), "k:", linewidth=0.8, label="v2")
         axis.set_title(f"{name} response")
         axis.set_ylabel("joint angle [deg]")
         axis.legend(loc="best", fontsize=8)
@@ -64,13 +96,13 @@ def four_panel_figure(linear, nonlinear, path, title, tau_max=4.3, command=None,
     count = min(len(linear), len(nonlinear))
     for joint in ("theta1", "theta2"):
         difference = np.degrees(nonlinear[joint][:count] - linear[joint][:count])
-        error.plot(linear["time"][:count], difference, label=f"{joint}: {labels[1]} - {labels[0]}")
+        _plot_series(error, linear["time"][:count], difference, label=f"{joint}: {labels[1]} - {labels[0]}")
     error.set_title("(c) error between the responses")
     error.set_ylabel("error [deg]")
     error.legend(loc="best", fontsize=8)
     torque = axes[1, 1]
-    torque.plot(nonlinear["time"], nonlinear["tau1"], label="tau1")
-    torque.plot(nonlinear["time"], nonlinear["tau2"], label="tau2")
+    _plot_series(torque, nonlinear["time"], nonlinear["tau1"], label="tau1")
+    _plot_series(torque, nonlinear["time"], nonlinear["tau2"], label="tau2")
     for sign in (1, -1):
         torque.axhline(sign * tau_max, color="r", linestyle="--", linewidth=0.8)
     torque.set_title(f"(d) {labels[1]} joint torques (limit {tau_max:g} N.m)")
@@ -88,8 +120,9 @@ def trajectory_figure(nonlinear, linear, command_xy, path, title, tau_max=4.3):
     plt = _pyplot()
     figure, axes = plt.subplots(2, 2, figsize=(11, 7.5), constrained_layout=True)
     axis = axes[0, 0]
-    axis.plot(nonlinear["time"], np.degrees(nonlinear["v1"]) if "v1" in nonlinear.dtype.names else np.degrees(nonlinear["theta1"]), label="v1 / theta1")
-    axis.plot(nonlinear["time"], np.degrees(nonlinear["v2"]) if "v2" in nonlinear.dtype.names else np.degrees(nonlinear["theta2"]), label="v2 / theta2")
+    for joint in ("1", "2"):
+        command = nonlinear["v" + joint] if "v" + joint in nonlinear.dtype.names else nonlinear["theta" + joint]
+        _plot_series(axis, nonlinear["time"], np.degrees(command), label=f"v{joint} / theta{joint}")
     axis.set_title("(a) command applied to each joint")
     axis.set_ylabel("angle [deg]")
     axis.set_xlabel("time [s]")
@@ -104,7 +137,7 @@ def trajectory_figure(nonlinear, linear, command_xy, path, title, tau_max=4.3):
     path_axis.set_ylabel("y [cm]")
     path_axis.legend(fontsize=8)
     for axis, joint in ((axes[1, 0], "tau1"), (axes[1, 1], "tau2")):
-        axis.plot(nonlinear["time"], nonlinear[joint])
+        _plot_series(axis, nonlinear["time"], nonlinear[joint])
         for sign in (1, -1):
             axis.axhline(sign * tau_max, color="r", linestyle="--", linewidth=0.8)
         axis.set_title(f"({'c' if joint == 'tau1' else 'd'}) torque applied to link {joint[-1]}")
@@ -195,14 +228,14 @@ def reduced_order_figure(panels, path):
     for column, panel in enumerate(panels):
         top, middle, bottom = axes[0, column], axes[1, column], axes[2, column]
         for joint, color in ((0, "C0"), (1, "C1")):
-            top.plot(panel["time"], np.degrees(panel["sixth"][:, joint]), color=color, label=f"theta{joint + 1}, 6th order")
-            top.plot(panel["time"], np.degrees(panel["fourth"][:, joint]), color=color, linestyle="--",
-                     label=f"theta{joint + 1}, 4th order")
-            middle.plot(panel["time"], np.degrees(panel["sixth"][:, joint] - panel["fourth"][:, joint]), color=color,
-                        label=f"theta{joint + 1}")
+            _plot_series(top, panel["time"], np.degrees(panel["sixth"][:, joint]), color=color, label=f"theta{joint + 1}, 6th order")
+            _plot_series(top, panel["time"], np.degrees(panel["fourth"][:, joint]), color=color, linestyle="--",
+                         label=f"theta{joint + 1}, 4th order")
+            _plot_series(middle, panel["time"], np.degrees(panel["sixth"][:, joint] - panel["fourth"][:, joint]), color=color,
+                         label=f"theta{joint + 1}")
             if panel["nonlinear"] is not None:
-                bottom.plot(panel["time"], np.degrees(panel["nonlinear"][:, joint] - panel["fourth"][:, joint]),
-                            color=color, label=f"theta{joint + 1}")
+                _plot_series(bottom, panel["time"], np.degrees(panel["nonlinear"][:, joint] - panel["fourth"][:, joint]),
+                             color=color, label=f"theta{joint + 1}")
         top.set_title(f"{panel['title']}: 10 deg step")
         top.set_ylabel("joint angle change [deg]")
         middle.set_title("linear arm: 6th-order loop - 4th-order model")

@@ -17,7 +17,7 @@ from .figures import coupling_error_figure, digital_error_figure, four_panel_fig
 from .metrics import SETTLING_BAND, max_electrical_angle, max_error, table_v8_record, table_v8_row
 from .printed import THESIS_DATA, printed_figures, printed_table_v8, printed_tables, read_table
 
-__all__ = ["thesis_data_directory", "write_report", "table_comparison"]
+__all__ = ["thesis_data_directory", "write_report", "table_comparison", "exact_linear_step_info"]
 
 G_NAMES = ("g11", "g12", "g21", "g22")
 
@@ -37,6 +37,27 @@ def table_comparison(name, table):
     for k, value in enumerate(sigma):
         rows.append((f"sigma{k}", value, float(design.sigma[k])))
     return [(s, p, o, (o - p) / p if p not in (None, 0) else math.nan) for s, p, o in rows]
+
+
+def exact_linear_step_info(theta10_deg, theta20_deg, step_deg):
+    """Table V.8's linear columns of one row from the exact linear loop (python-control's ``step_info``).
+
+    Parameters
+    ----------
+    theta10_deg, theta20_deg : float
+        The row's equilibrium [deg]; the thesis' design there.
+    step_deg : float
+        The step of both joint commands [deg].
+
+    Returns
+    -------
+    dict
+        ``overshoot_deg`` and ``settling_time_s`` (:func:`cosim.analysis.linear_loop.linear_step_info`,
+        the settling band of :data:`cosim.thesis.metrics.SETTLING_BAND`).
+    """
+    start = (math.radians(theta10_deg), math.radians(theta20_deg))
+    loop = linear_closed_loop(start, manipulator_design(start[1]))
+    return linear_step_info(loop, (math.radians(step_deg),) * 2, SETTLING_BAND.relative)
 
 
 def _fmt(value, digits=3):
@@ -105,12 +126,14 @@ UNIT_AGREEMENT_RAD = 1e-8
 
 
 def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=None, units="python",
-                 pool=None):
+                 pool=None, exact_rows=None):
     """Write figures, table_V8.csv and report.md from the case results (and the digital study's rows).
 
     ``units`` is the kind of FMU the loops ran on ("native" or "python"); with "native" the runs of
     :func:`cosim.thesis.cases.unit_check_cases` (pythonfmu) are compared with their native twins.
     ``pool``: a process pool (``concurrent.futures``) the figures are drawn in, instead of new processes.
+    ``exact_rows``: {(theta10, theta20, dv): :func:`exact_linear_step_info`} computed already (a row
+    missing there is computed here).
     """
     every_result = results
     results = {name: r for name, r in results.items() if r.get("cosim") is not None}  # the failed are listed
@@ -164,8 +187,7 @@ def write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digit
         target = (start[0] + math.radians(dv), start[1] + math.radians(dv))
         ours = table_v8_row(linear["cosim"], nonlinear["cosim"], start, target)
         continuous_rows[(theta1, theta2, dv)] = ours
-        loop = linear_closed_loop(start, manipulator_design(start[1]))
-        exact = linear_step_info(loop, (math.radians(dv),) * 2, SETTLING_BAND.relative)
+        exact = (exact_rows or {}).get((theta1, theta2, dv)) or exact_linear_step_info(theta1, theta2, dv)
         ref_err = max_error(linear["reference"], nonlinear["reference"]).value_deg
         printed = thesis[(theta1, theta2, dv)]
         slip_matches += ours["slip"] == printed["slip"]

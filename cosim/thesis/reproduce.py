@@ -35,7 +35,7 @@ from cosim.fmi.build import build_fmus
 from cosim.fmi.identity import fmu_identity
 from cosim.fmi.results import CsvWriter, read_csv, write_csv
 
-from .cases import DIGITAL_V8_PERIOD, chapter_v_cases, unit_check_cases
+from .cases import DIGITAL_V8_PERIOD, TABLE_V8_CASES, chapter_v_cases, unit_check_cases
 from .chapter_studies import (  # noqa: F401 - the studies' names, as reproduce has always offered them
     COUPLING_SCHEMES,
     COUPLING_STEPS,
@@ -54,7 +54,7 @@ from .experiments import RECORDED_COLUMNS, case_fmus, simulate_case
 from .native import build_study_units, continuous_controller_fmu, digital_controller_fmu
 from .printed import missing_data
 from .progress import dask_progress
-from .report import write_report
+from .report import exact_linear_step_info, write_report
 from .stored import file_sha256, plain, read_json, warn_bad_file, write_json
 
 __all__ = ["run_case", "coupling_study", "digital_study", "reproduce", "COUPLING_SCHEMES", "COUPLING_STEPS",
@@ -338,18 +338,24 @@ def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
             digital = [dask.delayed(_digital_task)(m, p, s, fmu_dir, units, runs.get(f"V8_0_0_{s:g}_{p}"),
                                                    runs.get(f"D8_0_0_{s:g}_{p}"), radii[m])
                        for m in DIGITAL_METHODS for p, s in DIGITAL_CASES]
-        studies = len(coupling) + len(digital) + len(radii) + (0 if quick else 1)  # + the coupling reference
+        # the exact linear loop of each Table V.8 row (python-control), in the same processes
+        names = {case.name for case in cases}
+        rows = [row for row in TABLE_V8_CASES if "V8_{}_{}_{}_linear".format(*row) in names]
+        exact = [dask.delayed(exact_linear_step_info)(*row) for row in rows]
+        studies = len(coupling) + len(digital) + len(radii) + (0 if quick else 1) + len(exact)
         print(f"running {len(tasks) + studies} tasks on {workers} processes "
               f"({len(stored)} runs stored and reused; {units} units) ...")
-        outcomes = compute(tasks + coupling + digital, "simulations")
+        outcomes = compute(tasks + coupling + digital + exact, "simulations")
         done = outcomes[: len(tasks)]
         coupling_rows = [row for rows in outcomes[len(tasks): len(tasks) + len(coupling)] for row in rows] or None
-        digital_rows = [row for rows in outcomes[len(tasks) + len(coupling):] for row in rows] or None
+        digital_rows = [row for rows in outcomes[len(tasks) + len(coupling): len(outcomes) - len(exact)]
+                        for row in rows] or None
+        exact_rows = dict(zip(rows, outcomes[len(outcomes) - len(exact):]))
         results = {**stored, **{outcome["name"]: outcome for outcome in done}}
         elapsed = time.perf_counter() - started
         with dask_progress("the report and its figures"):  # drawn in the same processes (their imports done)
             write_report(out_dir, cases, results, coupling_rows, elapsed, workers, digital_rows=digital_rows,
-                         units=units, pool=pool)
+                         units=units, pool=pool, exact_rows=exact_rows)
     print(
         f"wrote {out_dir / 'report.md'}, {out_dir / 'table_V8.csv'} and {out_dir / 'figures'}: "
         f"simulations {elapsed:.1f} s, in all {time.perf_counter() - started:.1f} s"
