@@ -245,8 +245,9 @@ def build_study_units(fmu_dir):
     """
     try:
         build_native_fmus(fmu_dir, platforms=this_platform(), object_cache=Path(fmu_dir) / "designs" / ".objects")
-    except CompilerNotFoundError as error:
-        return str(error).splitlines()[0]
+    except CompilerNotFoundError:  # neither the system's compiler nor Zig's (what _compile tries, in order)
+        return ("no C compiler found ($CC, cc, gcc, clang on PATH) and no Zig (the ziglang package); "
+                "install one of them for the native units")
     except (CompilationError, OSError) as error:
         return f"the C compiler failed: {str(error).splitlines()[0][:200]}"
     return None

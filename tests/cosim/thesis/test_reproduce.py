@@ -124,3 +124,38 @@ def test_a_run_is_reused_only_with_the_same_fmus_and_case(runs, tmp_path):
     with pytest.warns(ResultFileWarning, match="records another case"):
         rerun = run_case(longer, fmu_dir, tmp_path)
     assert rerun["wall"] is not None and rerun["cosim"]["time"][-1] == 1.0
+
+
+# -- a machine with no C compiler at all ---------------------------------------------------------------
+
+def test_without_any_c_compiler_the_job_runs_on_the_pythonfmu_units_and_says_so_once(tmp_path):
+    """No cc, gcc, clang on PATH and no ziglang (blocked in every process of the run, the workers and
+    the compilers' too, as Python's documented ``sys.modules[name] = None`` does): reproduce still
+    completes, on the pythonfmu units, and says why in one line."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    bin_dir = tmp_path / "bin"  # the one program on PATH: this Python
+    bin_dir.mkdir()
+    (bin_dir / "python").symlink_to(sys.executable)
+    assert all(shutil.which(name, path=str(bin_dir)) is None for name in ("cc", "gcc", "clang"))
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text("import sys\nsys.modules['ziglang'] = None  # not installed\n")
+    checkout = Path(__file__).resolve().parents[3]
+    environment = {key: value for key, value in os.environ.items() if key not in ("CC", "PYTHONPATH")}
+    environment.update(PATH=str(bin_dir), PYTHONPATH=os.pathsep.join([str(site), str(checkout)]))
+    out = tmp_path / "out"
+    result = subprocess.run([sys.executable, "-m", "cosim", "reproduce", "--quick", "--workers", "2", "--out", str(out)],
+                            cwd=tmp_path, env=environment, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout + result.stderr
+    said = [line for line in result.stdout.splitlines() if "cannot be built here" in line]
+    assert len(said) == 1, result.stdout
+    assert "no C compiler found" in said[0] and "pythonfmu units" in said[0]
+    report = (out / "report.md").read_text()
+    assert "pythonfmu" in report.split("\n\n", 2)[1] and "native C units" not in report
+    assert "Slip column equal to the thesis' in 3 of 3 rows" in report
+    assert not list((out / "fmus").glob("*C.fmu"))  # no native unit was written
