@@ -53,7 +53,7 @@ from .chapter_studies import (  # noqa: F401 - the studies' names, as reproduce 
 from .experiments import RECORDED_COLUMNS, case_fmus, simulate_case
 from .native import build_study_units, continuous_controller_fmu, digital_controller_fmu
 from .printed import missing_data
-from .progress import dask_progress
+from .progress import Progress, dask_progress
 from .report import exact_linear_step_info, write_report
 from .stored import file_sha256, plain, read_json, warn_bad_file, write_json
 
@@ -235,6 +235,14 @@ def _design_of(case):
     return case.controller, theta0, tuple(case.poles), period, method
 
 
+def _native_designs(quick):
+    """The designs whose native controllers the run on the native units needs (keys of :func:`_design_of`)."""
+    designs = sorted({_design_of(case) for case in _study_cases(quick, "native") if case.units == "native"}, key=repr)
+    if not quick:
+        designs += [("digital", theta_eq, None, T, method) for theta_eq, T, method in digital_designs()]
+    return designs
+
+
 def _study_cases(quick, units):
     """The cases of the run on these units, and the pythonfmu cases that check the native ones."""
     cases = [dataclasses.replace(case, units=units) for case in chapter_v_cases(quick)]
@@ -294,24 +302,27 @@ def reproduce(out_dir, workers=2, quick=False, fmu_dir=None):
             with dask_progress(phase):
                 return dask.compute(*tasks, scheduler="processes", pool=pool, chunksize=1)
 
-        # the FMUs: the pythonfmu units, the native arms, then the native controller of every design
-        # the native arms in a worker while this process builds the pythonfmu units (as it always has:
-        # built in a worker during the test suite they came out without their binaries, cause not found)
+        # the FMUs: the native arms and the native controller of every design in the processes, while this
+        # one builds the pythonfmu units (as it always has: built in a worker during the test suite they
+        # came out without their binaries, cause not found). The designs start with the arms: if the arms
+        # cannot be built, neither can they, and their outcome is dropped.
         native = pool.submit(_build, "native", fmu_dir)
+        designs = _native_designs(quick)
+        chunks = [designs[k::2 * workers] for k in range(2 * workers)]  # small: they fill in after the arms
+        built = [pool.submit(_build, "designs", fmu_dir, [_defaults(d) for d in chunk]) for chunk in chunks if chunk]
+        progress = Progress(f"building the {len(designs)} designs", len(built))
         build_fmus(fmu_dir)
         why_not = native.result()
         units = "native" if why_not is None else "python"
         if why_not is not None:
             print(f"reproduce: the native FMUs cannot be built here ({why_not}); running every loop on the "
                   "pythonfmu units (slower)")
+            concurrent.futures.wait(built)  # the same missing compiler: nothing to report twice
+        else:
+            for future in concurrent.futures.as_completed(built):
+                future.result()
+                progress.advance()
         cases = _study_cases(quick, units)
-        designs = sorted({_design_of(case) for case in cases if case.units == "native"}, key=repr)
-        if units == "native" and not quick:
-            designs += [("digital", theta_eq, None, T, method) for theta_eq, T, method in digital_designs()]
-        if designs:
-            chunks = [designs[k::workers] for k in range(workers)]
-            compute([dask.delayed(_build)("designs", fmu_dir, [_defaults(d) for d in chunk]) for chunk in chunks],
-                    "building the designs")
         # longest first, so that the processes finish together (a pythonfmu loop costs ~50 native ones)
         cases = sorted(cases, key=lambda case: -case.stop_time * (2 if case.plant == "nonlinear" else 1)
                        * (50 if case.units == "python" else 1))

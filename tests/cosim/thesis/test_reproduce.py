@@ -158,4 +158,4 @@ def test_without_any_c_compiler_the_job_runs_on_the_pythonfmu_units_and_says_so_
     report = (out / "report.md").read_text()
     assert "pythonfmu" in report.split("\n\n", 2)[1] and "native C units" not in report
     assert "Slip column equal to the thesis' in 3 of 3 rows" in report
-    assert not list((out / "fmus").glob("*C.fmu"))  # no native unit was written
+    assert not [path for path in (out / "fmus").rglob("*") if "C-" in path.name or path.name.endswith("C.fmu")]
