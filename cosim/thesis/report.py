@@ -57,7 +57,8 @@ def exact_linear_step_info(theta10_deg, theta20_deg, step_deg):
     """
     start = (math.radians(theta10_deg), math.radians(theta20_deg))
     loop = linear_closed_loop(start, manipulator_design(start[1]))
-    return linear_step_info(loop, (math.radians(step_deg),) * 2, SETTLING_BAND.relative)
+    # over the runs' 15 s (the thesis' design settles in 2.3 s; the 30 s default gives the same values)
+    return linear_step_info(loop, (math.radians(step_deg),) * 2, SETTLING_BAND.relative, duration=15.0)
 
 
 def _fmt(value, digits=3):
