@@ -286,9 +286,12 @@ class JacobiCalls:
     transfers : sequence of (FmuInstance, list of str, list of (FmuInstance, list of str, list of int))
         Per source: its output names, and per target its input names and, for each, the index of the
         source output it takes.
+    compiled : bool, optional
+        Step blocks of steps (:meth:`steps`) in the compiled loop where it can be built (default),
+        else always in Python.
     """
 
-    def __init__(self, units, transfers):
+    def __init__(self, units, transfers, compiled=True):
         self._time = ctypes.c_double(0.0)
         self._step = ctypes.c_double(0.0)
         self._do_steps = [(unit._library["fmi2DoStep"], (unit._handle, self._time, self._step, 1), unit)
@@ -311,6 +314,62 @@ class JacobiCalls:
                 self._sets.append((target._library["fmi2SetReal"],
                                    (target._handle, target_accessor.references, ctypes.c_size_t(target_accessor.count),
                                     values), target, target_accessor.names))
+        self._loop = self._compiled() if compiled else None
+
+    def _compiled(self):
+        """The arguments of the compiled loop (:mod:`cosim.fmi.compiled_loop`) for these calls, or None."""
+        from .compiled_loop import Copy, DoStepCall, GetRealCall, SetRealCall, jacobi_steps_function
+
+        function = jacobi_steps_function()
+        if function is None:
+            return None
+
+        def address(function_object):
+            return ctypes.cast(function_object, ctypes.c_void_p).value
+
+        def real_call(kind, entries):
+            return (kind * len(entries))(*[kind(address(f), arguments[0].value, ctypes.addressof(arguments[1]),
+                                                 arguments[2].value, ctypes.addressof(arguments[3]))
+                                           for f, arguments, _, _ in entries])
+
+        width = ctypes.sizeof(ctypes.c_double)
+        copies = [Copy(ctypes.addressof(values) + j * width, ctypes.addressof(source) + index * width)
+                  for values, source, pairs in self._copies for j, index in pairs]
+        do_steps = (DoStepCall * len(self._do_steps))(*[DoStepCall(address(f), arguments[0].value)
+                                                        for f, arguments, _ in self._do_steps])
+        gets, sets = real_call(GetRealCall, self._gets), real_call(SetRealCall, self._sets)
+        self._completed, self._status = ctypes.c_size_t(0), ctypes.c_int(0)
+        # the raw function, its fixed arguments built once (count and the two pointers change per block)
+        return (function, do_steps, ctypes.c_size_t(len(do_steps)), gets, ctypes.c_size_t(len(gets)),
+                (Copy * len(copies))(*copies), ctypes.c_size_t(len(copies)), sets, ctypes.c_size_t(len(sets)),
+                ctypes.byref(self._completed), ctypes.byref(self._status))
+
+    def steps(self, times, sizes, first, stop):
+        """Steps ``first .. stop - 1``: at each, :meth:`do_step` at ``times[k]`` by ``sizes[k]``, then
+        :meth:`exchange` -- in C where :mod:`cosim.fmi.compiled_loop` could be built (the same calls
+        in the same order), else here. ``times``, ``sizes``: contiguous float64 numpy arrays."""
+        if stop <= first:
+            return
+        if self._loop is None:
+            for k in range(first, stop):
+                self.do_step(float(times[k]), float(sizes[k]))
+                self.exchange()
+            return
+        function, do_steps, n_do, gets, n_get, copies, n_copy, sets, n_set, completed, status = self._loop
+        offset = first * 8
+        failed = function(ctypes.c_size_t(stop - first), ctypes.c_void_p(times.ctypes.data + offset),
+                          ctypes.c_void_p(sizes.ctypes.data + offset), do_steps, n_do, gets, n_get, copies, n_copy,
+                          sets, n_set, completed, status)
+        if failed < 0:
+            return
+        k = first + self._completed.value
+        if failed < len(self._do_steps):
+            self._do_steps[failed][2]._fail("fmi2DoStep", self._status.value,
+                                            f"(t = {float(times[k]):.6g} s, h = {float(sizes[k]):.3g} s)")
+        failed -= len(self._do_steps)
+        _, _, unit, names = (self._gets + self._sets)[failed]
+        unit._fail("fmi2GetReal" if failed < len(self._gets) else "fmi2SetReal", self._status.value,
+                   f"({', '.join(names)})")
 
     def do_step(self, time, step):
         """fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true) of every instance."""

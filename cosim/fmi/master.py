@@ -43,6 +43,10 @@ class Master:
     logging : bool
         Instantiate the FMUs with logging on; each FMU's messages are kept (:attr:`messages`) and
         give the reason when a call fails.
+    compiled_loop : bool
+        Make the Jacobi steps between two recorded samples in the compiled loop of
+        :mod:`cosim.fmi.compiled_loop` where it can be built (the same FMI calls in the same order:
+        the same results); False: always in Python.
 
     Examples
     --------
@@ -51,8 +55,9 @@ class Master:
     >>> master.free()                                            # doctest: +SKIP
     """
 
-    def __init__(self, system, logging=True):
+    def __init__(self, system, logging=True, compiled_loop=True):
         self.system = system
+        self.compiled_loop = compiled_loop
         self._logging = logging
         self.units = {}
         try:
@@ -280,13 +285,13 @@ class Master:
     def _step(self, schedule, inputs, recorder, recorded, progress=None):
         """Step the schedule: Jacobi steps, and at the steps that need it the external inputs set
         before and the recorder sampled after the doStep (before the exchange)."""
-        calls = JacobiCalls(list(self.units.values()), self._transfers())
+        calls = JacobiCalls(list(self.units.values()), self._transfers(), compiled=self.compiled_loop)
         do_step, exchange = calls.do_step, calls.exchange
+        times = np.array([entry[0] for entry in schedule], dtype=float)
+        sizes = np.array([entry[1] for entry in schedule], dtype=float)
         first = 0
         for event in sorted(recorded | inputs.steps):
-            for time, step, _ in schedule[first:event]:  # the hot loop: Jacobi steps, nothing else
-                do_step(time, step)
-                exchange()
+            calls.steps(times, sizes, first, event)  # the hot loop: Jacobi steps, nothing else
             time, step, end = schedule[event]
             inputs.apply(event)
             do_step(time, step)

@@ -1,0 +1,88 @@
+/* The master's hot loop in C: Jacobi communication steps of FMI 2.0 co-simulation units.
+ *
+ * cosim.fmi.adapter.JacobiCalls makes, for every communication step, fmi2DoStep of every instance,
+ * then fmi2GetReal of every connected source, the copies of values whose order differs, then
+ * fmi2SetReal of every target -- through ctypes, about 1 us of Python per call. jacobi_steps makes
+ * exactly the same calls, with the same arguments, in the same order, for a block of steps, and
+ * stops at the first call that returns more than fmi2Warning (Python then raises with the FMU's
+ * reason). It is compiled for the host when a C compiler is there (cosim.fmi.compiled_loop);
+ * otherwise the Python loop runs.
+ */
+#include <stddef.h>
+
+typedef void *fmi2Component;
+typedef unsigned int fmi2ValueReference;
+typedef int (*DoStepFunction)(fmi2Component, double, double, int);
+typedef int (*GetRealFunction)(fmi2Component, const fmi2ValueReference *, size_t, double *);
+typedef int (*SetRealFunction)(fmi2Component, const fmi2ValueReference *, size_t, const double *);
+
+typedef struct {
+    DoStepFunction function;
+    fmi2Component component;
+} DoStepCall;
+
+typedef struct {
+    GetRealFunction function;
+    fmi2Component component;
+    const fmi2ValueReference *references;
+    size_t count;
+    double *values;
+} GetRealCall;
+
+typedef struct {
+    SetRealFunction function;
+    fmi2Component component;
+    const fmi2ValueReference *references;
+    size_t count;
+    const double *values;
+} SetRealCall;
+
+typedef struct {
+    double *target;
+    const double *source;
+} Copy;
+
+enum { FMI2_WARNING = 1 };
+
+/* Steps k = 0 .. count - 1 at times[k] with sizes steps[k]. Returns -1 when all are done; else the
+ * number of the failed call (do-steps 0 .. n_do - 1, then gets, then sets), with *completed the steps
+ * done before it and *status what it returned. */
+long jacobi_steps(size_t count, const double *times, const double *steps,
+                  const DoStepCall *do_steps, size_t n_do, const GetRealCall *gets, size_t n_get,
+                  const Copy *copies, size_t n_copy, const SetRealCall *sets, size_t n_set,
+                  size_t *completed, int *status)
+{
+    size_t k, i;
+    int result;
+    for (k = 0; k < count; k++) {
+        for (i = 0; i < n_do; i++) {
+            result = do_steps[i].function(do_steps[i].component, times[k], steps[k], 1);
+            if (result > FMI2_WARNING) {
+                *completed = k;
+                *status = result;
+                return (long)i;
+            }
+        }
+        for (i = 0; i < n_get; i++) {
+            result = gets[i].function(gets[i].component, gets[i].references, gets[i].count, gets[i].values);
+            if (result > FMI2_WARNING) {
+                *completed = k;
+                *status = result;
+                return (long)(n_do + i);
+            }
+        }
+        for (i = 0; i < n_copy; i++) {
+            *copies[i].target = *copies[i].source;
+        }
+        for (i = 0; i < n_set; i++) {
+            result = sets[i].function(sets[i].component, sets[i].references, sets[i].count, sets[i].values);
+            if (result > FMI2_WARNING) {
+                *completed = k;
+                *status = result;
+                return (long)(n_do + n_get + i);
+            }
+        }
+    }
+    *completed = count;
+    return -1;
+}

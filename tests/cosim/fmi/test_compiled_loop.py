@@ -1,0 +1,104 @@
+"""The master's compiled hot loop makes the same FMI calls as the Python loop: the same results to the
+last bit, the same failure with the FMU's reason, and the Python loop where no compiler is."""
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cosim.errors import CoSimulationError
+from cosim.fmi.compiled_loop import jacobi_steps_function
+from cosim.fmi.master import Master
+from cosim.thesis.experiments import closed_loop_description, coupling_policy
+from cosim.thesis.native import build_study_units, continuous_controller_fmu
+
+from .tiny_loop import RECORD, STOP, H, V, build_tiny_fmus, tiny_system
+
+THETA0 = (0.0, math.radians(30.0))
+STEP = math.radians(10.0)
+RECORDED = ("plant.theta1", "plant.theta2", "plant.omega1", "plant.omega2", "plant.tau1", "plant.tau2",
+            "controller.u1", "controller.u2")
+
+pytestmark = pytest.mark.skipif(jacobi_steps_function() is None, reason="no C compiler to build the loop with")
+
+
+@pytest.fixture(scope="module")
+def native_loop(tmp_path_factory):
+    """PlanarArmC under the native continuous controller at THETA0, as the study couples them."""
+    out = tmp_path_factory.mktemp("compiled_loop")
+    assert build_study_units(out) is None
+    plant = out / "PlanarArmC.fmu"
+    controller = continuous_controller_fmu(out / "designs", THETA0)
+    policy = coupling_policy(plant, controller, THETA0)
+    return closed_loop_description(plant, controller, THETA0, **policy.options), policy
+
+
+def _run(system, compiled, stop, step, output_interval, commands, record, **options):
+    master = Master(system, compiled_loop=compiled)
+    try:
+        return master.simulate(stop, step, output_interval, commands, record, **options)
+    finally:
+        master.free()
+
+
+def _step_command(times):
+    times = np.asarray(times, dtype=float)
+    return {"v1": THETA0[0] + STEP * (times >= 0.0), "v2": THETA0[1] + STEP * (times >= 0.0)}
+
+
+def test_the_native_loop_gives_the_same_bits_compiled_and_in_python(native_loop):
+    system, policy = native_loop
+    options = dict(initial_step=1e-5, breakpoints=(1.0,), commands_at="end")  # a refined start: uneven steps
+    python, compiled = (_run(system, flag, 2.0, policy.comm_step, 8 * policy.comm_step, _step_command, RECORDED,
+                             **options) for flag in (False, True))
+    assert python.dtype == compiled.dtype and len(python) == len(compiled) > 400
+    for name in python.dtype.names:
+        np.testing.assert_array_equal(compiled[name], python[name], err_msg=name)
+    assert abs(math.degrees(compiled["theta2"][-1] - THETA0[1]) - 10.0) < 1.0  # it moved: a real step response
+
+
+def test_pythonfmu_units_give_the_same_bits_compiled_and_in_python(tmp_path):
+    system = tiny_system(build_tiny_fmus(tmp_path))
+    python, compiled = (_run(system, flag, STOP, H, 5 * H, lambda t: {"v": V}, RECORD) for flag in (False, True))
+    for name in python.dtype.names:
+        np.testing.assert_array_equal(compiled[name], python[name], err_msg=name)
+
+
+def test_a_failing_call_stops_the_compiled_loop_with_the_fmus_reason(native_loop):
+    """Commands that jump to 1e300 rad after 50 ms: PlanarArmC's state overflows in the step after
+    the jump (t = 51 ms, a step between two recorded samples: inside the compiled block), the FMU
+    returns fmi2Error, and both loops stop there with the same message and the FMU's reason."""
+    system, policy = native_loop
+
+    def runaway(times):  # finite commands that end in an overflow of the arm's state
+        times = np.asarray(times, dtype=float)
+        big = np.where(times > 0.05, 1e300, 0.0)
+        return {"v1": THETA0[0] + big, "v2": THETA0[1] + big}
+
+    errors = []
+    for flag in (False, True):
+        with pytest.raises(CoSimulationError) as caught:
+            _run(system, flag, 0.2, policy.comm_step, 8 * policy.comm_step, runaway, RECORDED)
+        errors.append(str(caught.value))
+    assert errors[0] == errors[1]
+    assert "plant: fmi2DoStep(t = 0.051 s" in errors[1] and "not finite" in errors[1]
+
+
+def test_without_a_compiler_the_python_loop_runs(tmp_path):
+    """No cc, gcc, clang on PATH, no ziglang, an empty cache: the function says None, no error."""
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text("import sys\nsys.modules['ziglang'] = None\n")
+    environment = {key: value for key, value in os.environ.items() if key != "CC"}
+    environment.update(PATH=str(bin_dir), ARMCOSIM_CACHE_DIR=str(tmp_path / "cache"),
+                       PYTHONPATH=os.pathsep.join([str(site)] + sys.path))
+    code = "from cosim.fmi.compiled_loop import jacobi_steps_function; print(jacobi_steps_function())"
+    result = subprocess.run([sys.executable, "-c", code], env=environment, capture_output=True, text=True,
+                            timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "None"
+    assert not any((tmp_path / "cache").glob("*")) if (tmp_path / "cache").exists() else True
