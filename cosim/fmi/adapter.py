@@ -25,6 +25,8 @@ from fmpy.fmi2 import defaultCallbacks
 
 from cosim.errors import CoSimulationError, InputError, UnknownVariableError
 
+from .compiled_loop import Copy, DoStepCall, GetRealCall, SetRealCall, jacobi_steps_function
+
 __all__ = ["FMI2_OK", "FMI2_WARNING", "FMI2_ERROR", "FMI2_FATAL", "FmuInstance", "RealAccessor", "RawReader",
            "JacobiCalls"]
 
@@ -318,8 +320,6 @@ class JacobiCalls:
 
     def _compiled(self):
         """The arguments of the compiled loop (:mod:`cosim.fmi.compiled_loop`) for these calls, or None."""
-        from .compiled_loop import Copy, DoStepCall, GetRealCall, SetRealCall, jacobi_steps_function
-
         function = jacobi_steps_function()
         if function is None:
             return None
