@@ -140,11 +140,19 @@ class CommandSignal:
         InvalidSignalError
             If a time is not finite.
         """
+        if isinstance(t, float):  # one time (numpy's float64 too): an integrator's call, kept cheap
+            if not math.isfinite(t):
+                raise InvalidSignalError(f"t must be finite [s], got {t!r}")
+            return self._evaluate_one(t)
         times = np.asarray(t, dtype=float)
         if not np.all(np.isfinite(times)):
             raise InvalidSignalError(f"t must be finite [s], got {t!r}")
         values = self._evaluate(np.atleast_1d(times))
         return values[:, 0] if times.ndim == 0 else values
+
+    def _evaluate_one(self, t):
+        """The command at one finite time ``t`` [s], shape (2,): the same numbers as :meth:`_evaluate`."""
+        return self._evaluate(np.array((t,)))[:, 0]
 
     def left_limit(self, t):
         """``v(t-)``: the command just before ``t`` (differs from ``v(t)`` at a step).
@@ -222,6 +230,9 @@ class StepCommand(CommandSignal):
     def _evaluate(self, times):
         after = times >= self.step_time
         return self.initial[:, None] + self.delta[:, None] * after[None, :]
+
+    def _evaluate_one(self, t):
+        return self.initial + self.delta * float(t >= self.step_time)
 
     def __repr__(self):
         return (
@@ -303,6 +314,9 @@ class RampCommand(CommandSignal):
     def _evaluate(self, times):
         fraction = np.clip((times - self.start_time) / self.ramp_time, 0.0, 1.0)
         return self.initial[:, None] + self.delta[:, None] * fraction[None, :]
+
+    def _evaluate_one(self, t):
+        return self.initial + self.delta * min(max((t - self.start_time) / self.ramp_time, 0.0), 1.0)
 
     def __repr__(self):
         return (

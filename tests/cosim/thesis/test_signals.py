@@ -127,3 +127,27 @@ def test_straight_line_of_figs_v16_v17(duration):
 def test_straight_line_out_of_reach():
     with pytest.raises(InvalidSignalError, match="end_point"):
         StraightLineCommand((math.radians(133.95), math.radians(32.61)), (2.0, 0.4), 20.0)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: StepCommand((0.1, -0.3), (math.radians(10.0), -math.radians(50.0)), step_time=0.7),
+    lambda: RampCommand((0.0, 0.5), (math.radians(30.0), math.radians(-30.0)), ramp_time=THESIS_RAMP_TIME,
+                        start_time=0.25),
+    lambda: StraightLineCommand.thesis(4.0),
+    lambda: TabulatedCommand(np.array([0.0, 1.0, 2.5]), np.array([[0.0, 0.0], [0.3, -0.2], [0.1, 0.4]])),
+], ids=["step", "ramp", "line", "tabulated"])
+def test_one_time_gives_the_bits_of_the_vector_evaluation(make):
+    """The integrators ask for one time at a time (a float, or numpy's float64); the cheap path for
+    that gives exactly the vector evaluation's numbers, at the breakpoints and just beside them too."""
+    command = make()
+    rng = np.random.default_rng(7)
+    edges = [b for p in command.breakpoints for b in (np.nextafter(p, -math.inf), p, np.nextafter(p, math.inf))]
+    times = np.concatenate([[-1.0, 0.0], edges, rng.uniform(-0.5, 6.0, 200)])
+    vector = command(times)
+    for k, t in enumerate(times):
+        for one in (float(t), np.float64(t)):
+            value = command(one)
+            assert value.shape == (2,)
+            np.testing.assert_array_equal(value, vector[:, k])
+    with pytest.raises(InvalidSignalError, match="t must be finite"):
+        command(float("nan"))
