@@ -339,27 +339,27 @@ class JacobiCalls:
                                                         for f, arguments, _ in self._do_steps])
         gets, sets = real_call(GetRealCall, self._gets), real_call(SetRealCall, self._sets)
         self._completed, self._status = ctypes.c_size_t(0), ctypes.c_int(0)
-        # the raw function, its fixed arguments built once (count and the two pointers change per block)
-        return (function, do_steps, ctypes.c_size_t(len(do_steps)), gets, ctypes.c_size_t(len(gets)),
-                (Copy * len(copies))(*copies), ctypes.c_size_t(len(copies)), sets, ctypes.c_size_t(len(sets)),
-                ctypes.byref(self._completed), ctypes.byref(self._status))
+        # every argument built once: the count and the two pointers are changed in place per block
+        self._block = (ctypes.c_size_t(0), ctypes.c_void_p(0), ctypes.c_void_p(0))
+        return function, (*self._block, do_steps, ctypes.c_size_t(len(do_steps)), gets, ctypes.c_size_t(len(gets)),
+                          (Copy * len(copies))(*copies), ctypes.c_size_t(len(copies)), sets,
+                          ctypes.c_size_t(len(sets)), ctypes.byref(self._completed), ctypes.byref(self._status))
 
     def steps(self, times, sizes, first, stop):
         """Steps ``first .. stop - 1``: at each, :meth:`do_step` at ``times[k]`` by ``sizes[k]``, then
         :meth:`exchange` -- in C where :mod:`cosim.fmi.compiled_loop` could be built (the same calls
         in the same order), else here. ``times``, ``sizes``: contiguous float64 numpy arrays."""
-        if stop <= first:
-            return
-        if self._loop is None:
+        if self._loop is None or stop - first < 3:  # a call into C costs about two Python steps
             for k in range(first, stop):
                 self.do_step(float(times[k]), float(sizes[k]))
                 self.exchange()
             return
-        function, do_steps, n_do, gets, n_get, copies, n_copy, sets, n_set, completed, status = self._loop
-        offset = first * 8
-        failed = function(ctypes.c_size_t(stop - first), ctypes.c_void_p(times.ctypes.data + offset),
-                          ctypes.c_void_p(sizes.ctypes.data + offset), do_steps, n_do, gets, n_get, copies, n_copy,
-                          sets, n_set, completed, status)
+        function, arguments = self._loop
+        count, times_at, sizes_at = self._block
+        count.value = stop - first
+        times_at.value = times.ctypes.data + first * times.itemsize
+        sizes_at.value = sizes.ctypes.data + first * sizes.itemsize
+        failed = function(*arguments)
         if failed < 0:
             return
         k = first + self._completed.value

@@ -92,7 +92,7 @@ def jacobi_steps_function():
     ctypes function or None
         ``jacobi_steps(count, times, steps, do_steps, n_do, gets, n_get, copies, n_copy, sets, n_set,
         completed, status) -> long``: -1 when every step is done, else the number of the failed call
-        (see ``c/jacobi_steps.c``).
+        (see ``c/jacobi_steps.c``); every argument a ctypes object of its C type (no argtypes).
     """
     try:
         library = ctypes.CDLL(str(_built_library()))
@@ -100,8 +100,6 @@ def jacobi_steps_function():
         return None
     function = library.jacobi_steps
     function.restype = ctypes.c_long
-    size = ctypes.c_size_t
-    function.argtypes = [size, ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(DoStepCall), size,
-                         ctypes.POINTER(GetRealCall), size, ctypes.POINTER(Copy), size, ctypes.POINTER(SetRealCall),
-                         size, ctypes.POINTER(size), ctypes.POINTER(ctypes.c_int)]
+    # no argtypes: the caller passes ctypes objects of the C types (c_size_t, c_void_p, arrays of the
+    # structures, byref of c_size_t and c_int), built once; converting them on every call costs more
     return function
