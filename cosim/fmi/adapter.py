@@ -54,6 +54,22 @@ class RealAccessor:
         self.values = (fmi2Real * self.count)()
 
 
+_DESCRIPTIONS = {}  # (path, size, mtime) -> ModelDescription: a study loads the same FMUs many times
+
+
+def _model_description(fmu, unzip):
+    """The model description of ``fmu`` (extracted to ``unzip``), parsed once per version of the file
+    in this process (read only: nothing here changes it)."""
+    path = Path(fmu).resolve()
+    status = path.stat()
+    key = (str(path), status.st_size, status.st_mtime_ns)
+    if key not in _DESCRIPTIONS:
+        if len(_DESCRIPTIONS) >= 256:
+            _DESCRIPTIONS.clear()
+        _DESCRIPTIONS[key] = read_model_description(unzip)
+    return _DESCRIPTIONS[key]
+
+
 class FmuInstance:
     """A co-simulation FMU, extracted and loaded, with an explicit, status-checked lifecycle.
 
@@ -81,7 +97,7 @@ class FmuInstance:
         self._owned_directory = directory is None
         self._directory = Path(tempfile.mkdtemp(prefix="armcosim-") if directory is None else directory)
         unzip = extract(str(fmu), unzipdir=str(self._directory))
-        self.description = read_model_description(unzip)
+        self.description = _model_description(fmu, unzip)
         if self.description.coSimulation is None:
             raise InputError(f"{name}: {Path(fmu).name} is not a co-simulation FMU")
         self.variables = {v.name: v for v in self.description.modelVariables}
