@@ -25,7 +25,7 @@ from fmpy.fmi2 import defaultCallbacks
 
 from cosim.errors import CoSimulationError, InputError, UnknownVariableError
 
-from .compiled_loop import Copy, DoStepCall, GetRealCall, SetRealCall, jacobi_steps_function
+from .compiled_loop import Copy, DoStepCall, GetRealCall, InputCall, SetRealCall, jacobi_steps_function
 
 __all__ = ["FMI2_OK", "FMI2_WARNING", "FMI2_ERROR", "FMI2_FATAL", "FmuInstance", "RealAccessor", "RawReader",
            "JacobiCalls"]
@@ -355,34 +355,53 @@ class JacobiCalls:
                                                         for f, arguments, _ in self._do_steps])
         gets, sets = real_call(GetRealCall, self._gets), real_call(SetRealCall, self._sets)
         self._completed, self._status = ctypes.c_size_t(0), ctypes.c_int(0)
-        # every argument built once: the count and the two pointers are changed in place per block
-        self._block = (ctypes.c_size_t(0), ctypes.c_void_p(0), ctypes.c_void_p(0))
-        return function, (*self._block, do_steps, ctypes.c_size_t(len(do_steps)), gets, ctypes.c_size_t(len(gets)),
-                          (Copy * len(copies))(*copies), ctypes.c_size_t(len(copies)), sets,
-                          ctypes.c_size_t(len(sets)), ctypes.byref(self._completed), ctypes.byref(self._status))
+        # every argument built once: the block's first step and count are changed in place, the
+        # schedule and the inputs set by take_inputs
+        return function, [ctypes.c_size_t(0), ctypes.c_size_t(0), ctypes.c_void_p(0), ctypes.c_void_p(0),
+                          (InputCall * 1)(), ctypes.c_size_t(0), do_steps, ctypes.c_size_t(len(do_steps)), gets,
+                          ctypes.c_size_t(len(gets)), (Copy * len(copies))(*copies), ctypes.c_size_t(len(copies)),
+                          sets, ctypes.c_size_t(len(sets)), ctypes.byref(self._completed), ctypes.byref(self._status)]
 
-    def steps(self, times, sizes, first, stop):
-        """Steps ``first .. stop - 1``: at each, :meth:`do_step` at ``times[k]`` by ``sizes[k]``, then
-        :meth:`exchange` -- in C where :mod:`cosim.fmi.compiled_loop` could be built (the same calls
-        in the same order), else here. ``times``, ``sizes``: contiguous float64 numpy arrays."""
+    def take_inputs(self, inputs, times, sizes):
+        """The run's external inputs (:class:`cosim.fmi.master.Input`), set in :meth:`steps` before each
+        step they change at, and its schedule: ``times``, ``sizes`` (contiguous float64 arrays)."""
+        self._inputs, self._times, self._sizes = inputs, times, sizes
+        if self._loop is None:
+            return
+        address = ctypes.addressof
+        entries = [InputCall(ctypes.cast(unit._library["fmi2SetReal"], ctypes.c_void_p).value, unit._handle.value,
+                             address(accessor.references), accessor.count, address(accessor.values),
+                             table.ctypes.data, changes.ctypes.data)
+                   for unit, accessor, table, changes in inputs.groups]
+        self._input_units = [(unit, accessor.names) for unit, accessor, _, _ in inputs.groups]
+        arguments = self._loop[1]
+        arguments[2], arguments[3] = ctypes.c_void_p(times.ctypes.data), ctypes.c_void_p(sizes.ctypes.data)
+        arguments[4], arguments[5] = (InputCall * max(1, len(entries)))(*entries), ctypes.c_size_t(len(entries))
+
+    def steps(self, first, stop):
+        """Steps ``first .. stop - 1`` of the schedule given to :meth:`take_inputs`: at each, the
+        external inputs that change there, :meth:`do_step`, then :meth:`exchange` -- in C where
+        :mod:`cosim.fmi.compiled_loop` could be built (the same calls in the same order), else here."""
         if self._loop is None or stop - first < 3:  # a call into C costs about two Python steps
+            times, sizes, apply = self._times, self._sizes, self._inputs.apply
             for k in range(first, stop):
+                apply(k)
                 self.do_step(float(times[k]), float(sizes[k]))
                 self.exchange()
             return
         function, arguments = self._loop
-        count, times_at, sizes_at = self._block
-        count.value = stop - first
-        times_at.value = times.ctypes.data + first * times.itemsize
-        sizes_at.value = sizes.ctypes.data + first * sizes.itemsize
+        arguments[0].value, arguments[1].value = first, stop - first
         failed = function(*arguments)
         if failed < 0:
             return
         k = first + self._completed.value
         if failed < len(self._do_steps):
             self._do_steps[failed][2]._fail("fmi2DoStep", self._status.value,
-                                            f"(t = {float(times[k]):.6g} s, h = {float(sizes[k]):.3g} s)")
+                                            f"(t = {float(self._times[k]):.6g} s, h = {float(self._sizes[k]):.3g} s)")
         failed -= len(self._do_steps)
+        if failed >= len(self._gets) + len(self._sets):  # an external input
+            unit, names = self._input_units[failed - len(self._gets) - len(self._sets)]
+            unit._fail("fmi2SetReal", self._status.value, f"({', '.join(names)})")
         _, _, unit, names = (self._gets + self._sets)[failed]
         unit._fail("fmi2GetReal" if failed < len(self._gets) else "fmi2SetReal", self._status.value,
                    f"({', '.join(names)})")

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from .native_fmu import CompilerNotFoundError, find_c_compiler, zig_compiler
 
-__all__ = ["cache_folder", "jacobi_steps_function", "DoStepCall", "GetRealCall", "SetRealCall", "Copy"]
+__all__ = ["cache_folder", "jacobi_steps_function", "DoStepCall", "GetRealCall", "SetRealCall", "Copy", "InputCall"]
 
 SOURCE_NAME = "jacobi_steps.c"
 FLAGS = ("-std=c99", "-O2", "-shared", "-Wall", "-Wextra")
@@ -41,6 +41,12 @@ SetRealCall = GetRealCall  # the same layout (the values are const for a set)
 
 class Copy(ctypes.Structure):
     _fields_ = [("target", ctypes.c_void_p), ("source", ctypes.c_void_p)]
+
+
+class InputCall(ctypes.Structure):
+    _fields_ = [("function", ctypes.c_void_p), ("component", ctypes.c_void_p), ("references", ctypes.c_void_p),
+                ("count", ctypes.c_size_t), ("values", ctypes.c_void_p), ("table", ctypes.c_void_p),
+                ("changes", ctypes.c_void_p)]
 
 
 def cache_folder():
@@ -90,8 +96,8 @@ def jacobi_steps_function():
     Returns
     -------
     ctypes function or None
-        ``jacobi_steps(count, times, steps, do_steps, n_do, gets, n_get, copies, n_copy, sets, n_set,
-        completed, status) -> long``: -1 when every step is done, else the number of the failed call
+        ``jacobi_steps(first, count, times, steps, inputs, n_in, do_steps, n_do, gets, n_get, copies, n_copy,
+        sets, n_set, completed, status) -> long``: -1 when every step is done, else the number of the failed call
         (see ``c/jacobi_steps.c``); every argument a ctypes object of its C type (no argtypes).
     """
     try:

@@ -287,11 +287,11 @@ class Master:
         before and the recorder sampled after the doStep (before the exchange)."""
         calls = JacobiCalls(list(self.units.values()), self._transfers(), compiled=self.compiled_loop)
         do_step, exchange = calls.do_step, calls.exchange
-        times = np.array([entry[0] for entry in schedule], dtype=float)
-        sizes = np.array([entry[1] for entry in schedule], dtype=float)
+        calls.take_inputs(inputs, np.array([entry[0] for entry in schedule], dtype=float),
+                          np.array([entry[1] for entry in schedule], dtype=float))
         first = 0
-        for event in sorted(recorded | inputs.steps):
-            calls.steps(times, sizes, first, event)  # the hot loop: Jacobi steps, nothing else
+        for event in sorted(recorded):
+            calls.steps(first, event)  # the hot loop: the inputs that change, Jacobi steps, nothing else
             time, step, end = schedule[event]
             inputs.apply(event)
             do_step(time, step)
@@ -345,6 +345,8 @@ class Input:
             groups[unit.name][1].append(accessor.names[0])
             groups[unit.name][2].append(columns.tolist())
         self._changed = {}
+        #: Per FMU: (unit, accessor, table of shape (steps, inputs), changes: uint8 per step).
+        self.groups = []
         for unit, names, columns in groups.values():
             values = np.array(columns)
             # step k sets the inputs if they differ from what step k - 1 set (step 0 always: it follows
@@ -352,6 +354,7 @@ class Input:
             changes = np.ones(values.shape[1], dtype=bool)
             changes[1:] = np.any(values[:, 1:] != values[:, :-1], axis=0)
             group = (unit.set_reals, unit.real_accessor(names), columns)
+            self.groups.append((unit, group[1], np.ascontiguousarray(values.T), changes.astype(np.uint8)))
             for k in np.flatnonzero(changes).tolist():
                 self._changed.setdefault(k, []).append(group)
         #: The steps at which some input changes (an input keeps its value until set again).

@@ -1,6 +1,7 @@
 /* The master's hot loop in C: Jacobi communication steps of FMI 2.0 co-simulation units.
  *
- * cosim.fmi.adapter.JacobiCalls makes, for every communication step, fmi2DoStep of every instance,
+ * cosim.fmi.adapter.JacobiCalls makes, for every communication step, fmi2SetReal of the external inputs
+ * that change there, fmi2DoStep of every instance,
  * then fmi2GetReal of every connected source, the copies of values whose order differs, then
  * fmi2SetReal of every target -- through ctypes, about 1 us of Python per call. jacobi_steps makes
  * exactly the same calls, with the same arguments, in the same order, for a block of steps, and
@@ -42,23 +43,52 @@ typedef struct {
     const double *source;
 } Copy;
 
+/* The external inputs of one FMU: before step k, if changes[k], row k of table (count values) is
+ * copied into values and set. */
+typedef struct {
+    SetRealFunction function;
+    fmi2Component component;
+    const fmi2ValueReference *references;
+    size_t count;
+    double *values;
+    const double *table;
+    const unsigned char *changes;
+} InputCall;
+
 enum { FMI2_WARNING = 1 };
 
-/* Steps k = 0 .. count - 1 at times[k] with sizes steps[k]. Returns -1 when all are done; else the
- * number of the failed call (do-steps 0 .. n_do - 1, then gets, then sets), with *completed the steps
- * done before it and *status what it returned. */
-long jacobi_steps(size_t count, const double *times, const double *steps,
+/* Steps k = first .. first + count - 1 of the schedule: the external inputs that change at k, then
+ * doStep at times[k] by steps[k], then the exchange. Returns -1 when all are done; else the number of
+ * the failed call (do-steps 0 .. n_do - 1, then gets, then sets, then inputs), with *completed the
+ * steps done before it and *status what it returned. */
+long jacobi_steps(size_t first, size_t count, const double *times, const double *steps,
+                  const InputCall *inputs, size_t n_in,
                   const DoStepCall *do_steps, size_t n_do, const GetRealCall *gets, size_t n_get,
                   const Copy *copies, size_t n_copy, const SetRealCall *sets, size_t n_set,
                   size_t *completed, int *status)
 {
-    size_t k, i;
+    size_t k, i, j;
     int result;
-    for (k = 0; k < count; k++) {
+    for (k = first; k < first + count; k++) {
+        for (i = 0; i < n_in; i++) {
+            if (!inputs[i].changes[k]) {
+                continue;
+            }
+            for (j = 0; j < inputs[i].count; j++) {
+                inputs[i].values[j] = inputs[i].table[k * inputs[i].count + j];
+            }
+            result = inputs[i].function(inputs[i].component, inputs[i].references, inputs[i].count,
+                                        inputs[i].values);
+            if (result > FMI2_WARNING) {
+                *completed = k - first;
+                *status = result;
+                return (long)(n_do + n_get + n_set + i);
+            }
+        }
         for (i = 0; i < n_do; i++) {
             result = do_steps[i].function(do_steps[i].component, times[k], steps[k], 1);
             if (result > FMI2_WARNING) {
-                *completed = k;
+                *completed = k - first;
                 *status = result;
                 return (long)i;
             }
@@ -66,7 +96,7 @@ long jacobi_steps(size_t count, const double *times, const double *steps,
         for (i = 0; i < n_get; i++) {
             result = gets[i].function(gets[i].component, gets[i].references, gets[i].count, gets[i].values);
             if (result > FMI2_WARNING) {
-                *completed = k;
+                *completed = k - first;
                 *status = result;
                 return (long)(n_do + i);
             }
@@ -77,7 +107,7 @@ long jacobi_steps(size_t count, const double *times, const double *steps,
         for (i = 0; i < n_set; i++) {
             result = sets[i].function(sets[i].component, sets[i].references, sets[i].count, sets[i].values);
             if (result > FMI2_WARNING) {
-                *completed = k;
+                *completed = k - first;
                 *status = result;
                 return (long)(n_do + n_get + i);
             }

@@ -43,20 +43,22 @@ def _run(system, compiled, stop, step, output_interval, commands, record, **opti
         master.free()
 
 
-def _step_command(times):
+def _ramp_then_step(times):
+    """A ramp over the first 0.5 s (the inputs change at every step), held, then a step at 1 s."""
     times = np.asarray(times, dtype=float)
-    return {"v1": THETA0[0] + STEP * (times >= 0.0), "v2": THETA0[1] + STEP * (times >= 0.0)}
+    change = STEP * np.minimum(times / 0.5, 1.0) + STEP * (times >= 1.0)
+    return {"v1": THETA0[0] + change, "v2": THETA0[1] - change}
 
 
 def test_the_native_loop_gives_the_same_bits_compiled_and_in_python(native_loop):
     system, policy = native_loop
     options = dict(initial_step=1e-5, breakpoints=(1.0,), commands_at="end")  # a refined start: uneven steps
-    python, compiled = (_run(system, flag, 2.0, policy.comm_step, 8 * policy.comm_step, _step_command, RECORDED,
+    python, compiled = (_run(system, flag, 2.0, policy.comm_step, 8 * policy.comm_step, _ramp_then_step, RECORDED,
                              **options) for flag in (False, True))
     assert python.dtype == compiled.dtype and len(python) == len(compiled) > 400
     for name in python.dtype.names:
         np.testing.assert_array_equal(compiled[name], python[name], err_msg=name)
-    assert abs(math.degrees(compiled["theta2"][-1] - THETA0[1]) - 10.0) < 1.0  # it moved: a real step response
+    assert math.degrees(compiled["theta1"][-1] - THETA0[0]) > 10.0  # it moved: a real response (20 deg asked)
 
 
 def test_pythonfmu_units_give_the_same_bits_compiled_and_in_python(tmp_path):
