@@ -1,8 +1,11 @@
 """Throughput of ``armcosim sweep``: cases per minute with 1 and 2 Dask workers on this machine
 (goal: 2 workers at least 1.8 times one). Each case is a Table V.8 row: the linear and the nonlinear
 co-simulation, 15 s each, on the native units (``--units python``: the pythonfmu units). The local
-cluster is started and the FMUs are built before the clock runs -- with the native units also the
+cluster is the one ``armcosim sweep`` starts (``cosim.thesis.sweep.local_cluster``: its Dask settings
+included); it is started and the FMUs are built before the clock runs -- with the native units also the
 controller of each design of the grid, unless ``--cold`` (then the first sweep builds them, in its time).
+The workers import the sweep's modules as they start (they run this script's imports, as a user's run
+them for ``armcosim``), so the clock holds what a sweep does once its cluster is up.
 
 Run: python benchmarks/bench_sweep.py [--cases 12] [--workers 1,2] [--units native|python] [--cold]
 """
@@ -11,17 +14,15 @@ import tempfile
 import time
 from pathlib import Path
 
-from dask.distributed import LocalCluster
-
 from cosim.fmi.build import build_fmus
 from cosim.thesis.experiments import case_fmus
 from cosim.thesis.native import build_study_units
-from cosim.thesis.sweep import run_sweep, sweep_cases
+from cosim.thesis.sweep import local_cluster, run_sweep, sweep_cases
 
 
 def throughput(cases, fmu_dir, workers, folder, units):
     """Cases per minute of one sweep on a fresh local cluster of ``workers`` processes."""
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with local_cluster(workers) as cluster:
         started = time.perf_counter()
         run_sweep(cases, folder, fmu_dir, swept={"theta2", "step1"}, scheduler=cluster.scheduler_address,
                   progress=False, units=units)
