@@ -17,7 +17,10 @@ FMUs' identity (GUID and SHA-256 of each .fmu the case uses) and the result form
 says (truncated, not the schema, another case's result) is named in a warning and computed again.
 A case that fails (the loop diverges, an FMU refuses its inputs) is recorded with its reason and the
 sweep goes on; a worker that dies is replaced and its case retried on another (Dask's own retry),
-then recorded as failed; ``retry_failed`` runs recorded failures again.
+then recorded as failed; ``retry_failed`` runs recorded failures again. A Dask task runs a few cases
+of one design on the native units (:func:`_tasks`: the design is then made once, on one worker);
+a task whose worker died runs again, and then each of its cases alone, so that a case that kills
+its worker is the only one recorded as failed for it.
 """
 import contextlib
 import csv
@@ -385,7 +388,8 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
     units : {"native", "python"}
         Which FMUs run the loops: the native C units (PlanarArmC, PlanarArmLinearC, built into
         ``fmu_dir`` for this machine if missing, and one native controller per design, built into
-        ``fmu_dir/designs`` before the cases run) or the pythonfmu units of ``fmu_dir``. Without a C
+        ``fmu_dir/designs`` by the worker that first runs a case of it) or the pythonfmu units of
+        ``fmu_dir``. Without a C
         compiler (and without Zig's) "native" falls back to "python" and says so in one line.
 
     Returns
@@ -418,11 +422,14 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
     fmu_dir = Path(fmu_dir)
     needed = sorted({name for case in cases for name in _CASE_FMUS[case.controller]})
     identities = {name: fmu_identity(fmu_dir / f"{name}.fmu") for name in needed}
-    fmu_names = {}  # case key -> the stems of the FMUs its loops run
     if units == "native":
-        units = _native_units(fmu_dir, cases, stop_time, identities, fmu_names)
-    for case in cases:
-        fmu_names.setdefault(case.key(), _CASE_FMUS[case.controller])
+        units = _native_units(fmu_dir)
+
+    def identify(path):  # each FMU hashed once per sweep here
+        if path.stem not in identities:
+            identities[path.stem] = fmu_identity(path)
+        return identities[path.stem]
+
     if any(case.controller == "digital" and case.sample_period is None for case in cases):
         default = sample_period_of(fmu_dir / "DigitalPolePlacementController.fmu")
         problems = comm_step_problems(sorted({c.comm_step for c in cases if c.controller == "digital"}, key=str),
@@ -441,7 +448,7 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
         path = out_dir / "cases" / f"{key}.json"
         if key in done or not path.exists():
             continue
-        inputs = _inputs(case, stop_time, identities, fmu_names)
+        inputs = _inputs(case, stop_time, _fmu_identities(case, fmu_dir, stop_time, units, identify))
         row, why = _stored_row(path, case, inputs)
         if row is None:
             recomputed[why] = recomputed.get(why, 0) + 1
@@ -461,31 +468,47 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
         try:
             if progress:
                 _print_plan(cases, missing, recomputed, stop_time, len(client.scheduler_info()["workers"]))
-            futures = [client.submit(sweep_row, case, str(fmu_dir), stop_time, units, key=f"sweep-{case.key()}",
-                                     pure=False)
-                       for case in missing]
-            by_future = dict(zip(futures, missing))
+            tasks = _tasks(missing, units, sum(client.nthreads().values()))
+            by_future = {}
+
+            def submit(task, prefix="sweep"):  # the first task runs first (a higher priority)
+                future = client.submit(_sweep_rows, task, str(fmu_dir), stop_time, units, pure=False,
+                                       key=f"{prefix}-{task[0].key()}", priority=len(tasks) - len(by_future))
+                by_future[future] = task
+                return future
+
+            finished = as_completed([submit(task) for task in tasks])
             # the rows done so far under this sweep's columns (a widened grid may add columns), then
             # each row as it finishes; rewritten in grid order at the end
             _write_csv(csv_path, columns, [done[case.key()] for case in cases if case.key() in done])
+            count = 0
             with open(csv_path, "a", newline="") as handle:
                 writer = csv.writer(handle)
-                for count, future in enumerate(as_completed(futures), start=1):
-                    case = by_future[future]
+                for future in finished:
+                    task = by_future[future]
                     try:
-                        row = future.result()
+                        results = future.result()
                     except Exception as error:  # noqa: BLE001 - a lost worker or a bug: recorded, the sweep goes on
-                        row = _failed_row(case, f"{type(error).__name__}: {error}")
-                    write_json(out_dir / "cases" / f"{case.key()}.json",
-                               {"format": _CASE_FORMAT, "version": RESULT_VERSION, "key": case.key(),
-                                "inputs": _inputs(case, stop_time, identities, fmu_names), "row": row})
-                    done[case.key()] = row
-                    writer.writerow(_csv_row(row, columns))
-                    handle.flush()
-                    if lines is not None:
-                        lines.advance()
-                    elif progress:
-                        _progress(count, len(missing), len(cases) - len(missing), started)
+                        if len(task) > 1:  # each case on its own: a case that kills its worker takes no other with it
+                            for case in task:
+                                finished.add(submit([case], prefix="sweep-alone"))
+                            continue
+                        results = [(_failed_row(task[0], f"{type(error).__name__}: {error}"), None)]
+                    for case, (row, fmus) in zip(task, results):
+                        if fmus is None:  # the case failed before its FMUs were known there
+                            with contextlib.suppress(Exception):  # noqa: BLE001 - then none are recorded
+                                fmus = _fmu_identities(case, fmu_dir, stop_time, units, identify)
+                        write_json(out_dir / "cases" / f"{case.key()}.json",
+                                   {"format": _CASE_FORMAT, "version": RESULT_VERSION, "key": case.key(),
+                                    "inputs": _inputs(case, stop_time, fmus or {}), "row": row})
+                        done[case.key()] = row
+                        writer.writerow(_csv_row(row, columns))
+                        handle.flush()
+                        count += 1
+                        if lines is not None:
+                            lines.advance()
+                        elif progress:
+                            _progress(count, len(missing), len(cases) - len(missing), started)
         except KeyboardInterrupt:
             # every finished case is stored; the cluster stops with the cases it was running, which
             # distributed reports at length: nothing of it is news
@@ -551,32 +574,96 @@ def _quiet_distributed_logs():
     logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
 
-def _native_units(fmu_dir, cases, stop_time, identities, fmu_names):
-    """Build what the native units need (the arms if missing, every design's controller): "native",
-    with their identities added to ``identities`` and each case's FMUs to ``fmu_names``; or "python"
-    with one line that says why."""
+def _native_units(fmu_dir):
+    """"native" if the native arms are in ``fmu_dir`` or can be built there (they are then), else
+    "python", with one line that says why."""
     arms = [fmu_dir / "PlanarArmC.fmu", fmu_dir / "PlanarArmLinearC.fmu"]
     why_not = None if all(path.is_file() for path in arms) else build_study_units(fmu_dir)
     if why_not is not None:
         print(f"sweep: the native FMUs cannot be built here ({why_not}); running every case on the pythonfmu "
               "units (slower)", file=sys.stderr)
         return "python"
-    for case in cases:
-        if case.key() in fmu_names:
-            continue
-        loops = case.thesis_cases(stop_time, "native")  # both loops run the same design
-        paths = {path for loop in loops for path in case_fmus(loop, fmu_dir)}  # a design's controller built here
-        for path in paths:
-            if path.stem not in identities:
-                identities[path.stem] = fmu_identity(path)
-        fmu_names[case.key()] = tuple(sorted(path.stem for path in paths))
     return "native"
 
 
-def _inputs(case, stop_time, identities, fmu_names):
+def _fmu_identities(case, fmu_dir, stop_time, units, identify):
+    """``identify(path)`` of every FMU a case's loops run, by name: on the native units the arms and
+    the design's native controller (built into ``fmu_dir/designs`` if missing, by
+    :func:`~cosim.thesis.experiments.case_fmus`), on the pythonfmu units those of its controller."""
+    fmu_dir = Path(fmu_dir)
+    if units == "native":
+        loops = case.thesis_cases(stop_time, "native")  # both loops run the same design
+        paths = sorted({path for loop in loops for path in case_fmus(loop, fmu_dir)}, key=lambda path: path.stem)
+    else:
+        paths = [fmu_dir / f"{name}.fmu" for name in _CASE_FMUS[case.controller]]
+    return {path.stem: identify(path) for path in paths}
+
+
+_IDENTITIES = {}  # (path, size, mtime) -> fmu_identity, in a worker: its cases share a few FMUs
+
+
+def _identity_here(path):
+    """:func:`~cosim.fmi.identity.fmu_identity` of a file, computed once per version of it in this process."""
+    path = Path(path).resolve()
+    status = path.stat()
+    key = (str(path), status.st_size, status.st_mtime_ns)
+    if key not in _IDENTITIES:
+        if len(_IDENTITIES) >= 1024:
+            _IDENTITIES.clear()
+        _IDENTITIES[key] = fmu_identity(path)
+    return _IDENTITIES[key]
+
+
+def _sweep_rows(cases, fmu_dir, stop_time, units):
+    """(A task, run on a worker.) Each case's :func:`sweep_row` with the identities of the FMUs it ran
+    (found, and a native design's controller built, here), in order: ``[(row, fmus), ...]``; a case
+    that fails anyhow gets its failed row (and ``fmus`` None if they were not found) and the next runs."""
+    results = []
+    for case in cases:
+        fmus = None
+        try:
+            fmus = _fmu_identities(case, fmu_dir, stop_time, units, _identity_here)
+            row = sweep_row(case, fmu_dir, stop_time, units)
+        except Exception as error:  # noqa: BLE001 - a bug or an FMU that cannot be built: this case's failure
+            row = _failed_row(case, f"{type(error).__name__}: {error}")
+        results.append((row, fmus))
+    return results
+
+
+#: The most cases of one design a task runs: a worker computes a design and reads its controller's
+#: model description once for them (about 20 ms a design, a tenth of a native case).
+CASES_PER_TASK = 4
+
+
+def _tasks(cases, units, threads):
+    """The cases in tasks, in the order they should start. On the native units the cases of one
+    design (the same equilibrium, poles, controller and sample period, or else the same
+    stepper and design order) go together, up to CASES_PER_TASK a task: a design is then made on one
+    worker instead of on every worker that runs one of its cases. The last ``2 * threads`` cases run
+    one a task, so that no worker waits long for another at the end. Which cases share a task changes
+    only the time, not a result."""
+    if units != "native" or len(cases) <= 2 * threads:
+        return [[case] for case in cases]
+    groups = {}
+    for case in cases:
+        design = (case.theta1, case.theta2, case.poles, case.controller, case.sample_period, case.tau_max,
+                  case.design_order)
+        groups.setdefault(design, []).append(case)
+    ordered = [(design, case) for design, group in groups.items() for case in group]
+    alone = 2 * max(threads, 1)
+    tasks, last = [], None
+    for design, case in ordered[:-alone]:
+        if design == last and len(tasks[-1]) < CASES_PER_TASK:
+            tasks[-1].append(case)
+        else:
+            tasks.append([case])
+        last = design
+    return tasks + [[case] for _, case in ordered[-alone:]]
+
+
+def _inputs(case, stop_time, fmus):
     """Everything a case's result depends on besides the code: its settings, the stop time, its FMUs."""
-    return {"case": _plain(dataclasses.asdict(case)), "stop_time": float(stop_time),
-            "fmus": {name: identities[name] for name in fmu_names[case.key()]}}
+    return {"case": _plain(dataclasses.asdict(case)), "stop_time": float(stop_time), "fmus": fmus}
 
 
 def _stored_row(path, case, inputs):
