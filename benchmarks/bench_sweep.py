@@ -1,7 +1,7 @@
 """Throughput of ``armcosim sweep``: cases per minute with 1 and 2 Dask workers on this machine
 (goal: 2 workers at least 1.8 times one). Each case is a Table V.8 row: the linear and the nonlinear
 co-simulation, 15 s each, on the native units (``--units python``: the pythonfmu units). The local
-cluster is the one ``armcosim sweep`` starts (``cosim.thesis.sweep.local_cluster``: its Dask settings
+cluster is the one ``armcosim sweep`` starts (``cosim.thesis.cluster.local_cluster``: its Dask settings
 included); it is started and the FMUs are built before the clock runs -- with the native units also the
 controller of each design of the grid, unless ``--cold`` (then the first sweep builds them, in its time).
 The workers import the sweep's modules as they start (they run this script's imports, as a user's run
@@ -80,7 +80,8 @@ def main():
     counts = [int(w) for w in arguments.workers.split(",")]
     theta2 = tuple(float(a) for a in range(-150, 180, 30))
     # 22 cases with steps of 10 and 30 deg, then (for --cases above 22) steps of 20 deg
-    grid = (sweep_cases(theta2=theta2, step1=(10.0, 30.0)) + sweep_cases(theta2=theta2, step1=(20.0,)))[: arguments.cases]
+    grid = sweep_cases(theta2=theta2, step1=(10.0, 30.0)) + sweep_cases(theta2=theta2, step1=(20.0,))
+    grid = grid[: arguments.cases]
     with tempfile.TemporaryDirectory() as directory:
         fmus = build_fmus(Path(directory) / "fmus")
         fmu_dir = Path(fmus["PlanarArm"]).parent
@@ -105,8 +106,10 @@ def main():
         if 1 in results:
             for workers, rates in results.items():
                 if workers != 1:
-                    print(f"speed-up with {workers} workers: {max(rates) / max(results[1]):.2f} x best of {len(rates)} "
-                          f"over best, {statistics.median(rates) / statistics.median(results[1]):.2f} x median over median")
+                    best = max(rates) / max(results[1])
+                    median = statistics.median(rates) / statistics.median(results[1])
+                    print(f"speed-up with {workers} workers: {best:.2f} x best of {len(rates)} over best, {median:.2f} x "
+                          "median over median")
             if ceilings:
                 print(f"this machine, two processes of independent work against one: best "
                       f"{max(ceilings):.2f} x, median {statistics.median(ceilings):.2f} x")

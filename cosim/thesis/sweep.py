@@ -29,10 +29,7 @@ import hashlib
 import json
 import logging
 import math
-import os
-import signal
 import sys
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,6 +42,7 @@ from cosim.fmi.identity import fmu_identity
 from plant_fmu.parameters import TABLE_II_1
 
 from .cases import STOP_TIME, UNITS, Case
+from .cluster import CLUSTER_CONFIG, local_cluster, quiet_distributed_logs
 from .experiments import case_fmus, sample_period_of, simulate_case
 from .metrics import table_v8_record
 from .native import build_study_units
@@ -94,23 +92,6 @@ ESTIMATED_WALL_PER_SECOND = 60.0 / 85.0 / 15.0
 _CASE_FMUS = {"continuous": ("PlanarArm", "PlanarArmLinear", "PolePlacementController"),
               "digital": ("PlanarArm", "PlanarArmLinear", "DigitalPolePlacementController")}
 _NUMBER_COLUMNS = tuple(name for name in RESULT_COLUMNS if name not in ("slip", "stable", "reason"))
-#: Dask settings of the sweep's own cluster (:func:`local_cluster`). Its processes share the cores
-#: with the cases: on two cores with two workers every CPU-second Dask spends is taken from a case.
-#: Dask's defaults cost about 0.12 of a core when idle (the scheduler, nannies and client of this
-#: process 0.05, each worker 0.035) -- the workers' statistical profiler sampling the running task
-#: every 10 ms, a 20 ms event-loop health tick in every server, memory checks every 0.1 s, system
-#: metrics every 0.5 s -- and these settings about 0.02. The profile and the metrics feed only a
-#: dashboard, which this cluster does not have; the health check and the memory limits stay on,
-#: less often. One case per worker thread at a time (``worker-saturation`` 1.0, Dask's default
-#: 1.1 rounds up to two): a case queued on a busy worker while another worker is idle would wait
-#: there at the end of a sweep.
-CLUSTER_CONFIG = {
-    "distributed.worker.profile.enabled": False,
-    "distributed.admin.tick.interval": "500ms",
-    "distributed.admin.system-monitor.interval": "2s",
-    "distributed.worker.memory.monitor-interval": "500ms",
-    "distributed.scheduler.worker-saturation": 1.0,
-}
 
 
 class SweepError(InputError):
@@ -496,7 +477,8 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
                         results = [(_failed_row(task[0], f"{type(error).__name__}: {error}"), None)]
                     for case, (row, fmus) in zip(task, results):
                         if fmus is None:  # the case failed before its FMUs were known there
-                            with contextlib.suppress(Exception):  # noqa: BLE001 - then none are recorded
+                            # a design that cannot be built or an unreadable FMU: then none are recorded
+                            with contextlib.suppress(ValueError, RuntimeError, OSError):
                                 fmus = _fmu_identities(case, fmu_dir, stop_time, units, identify)
                         write_json(out_dir / "cases" / f"{case.key()}.json",
                                    {"format": _CASE_FORMAT, "version": RESULT_VERSION, "key": case.key(),
@@ -517,7 +499,7 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
                 print(file=sys.stderr)
             if cluster is not None:
                 with contextlib.suppress(OSError, TimeoutError):
-                    client.run(_quiet_distributed_logs)
+                    client.run(quiet_distributed_logs)
             raise
         finally:
             client.close()
@@ -528,50 +510,6 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
     rows = [done[case.key()] for case in cases]
     _write_csv(csv_path, columns, rows)
     return rows
-
-
-def local_cluster(workers=None):
-    """A local Dask cluster, one worker process per core (or ``workers``), for :func:`run_sweep` -- or
-    for several of them (pass its ``scheduler_address``); close it when done.
-
-    Its workers ignore SIGINT: a Ctrl-C in a terminal reaches the whole process group, and only this
-    process should handle it (it stops the cluster). Its Dask settings are :data:`CLUSTER_CONFIG` (Dask's
-    own configuration of this process is left as it was). This process' environment is left as it was:
-    distributed sets its workers' variables (MALLOC_TRIM_THRESHOLD_, OMP_NUM_THREADS, PYTHONHASHSEED,
-    ...) in it before it spawns them, and every later subprocess would inherit them (a BLAS limited to
-    one thread, another allocator policy: MALLOC_TRIM_THRESHOLD_=65536 is what made pythonfmu 0.7.0's
-    exit-time heap corruption, worked around in armcosim_pythonfmu_workarounds, show in ``fmpy simulate``).
-    """
-    import dask  # optional at import: only sweeps need it
-    from dask.distributed import LocalCluster
-
-    environment = dict(os.environ)
-    try:
-        # the scheduler and the nannies read the settings as they start, and hand them to the workers
-        with _interrupts_ignored(), dask.config.set(CLUSTER_CONFIG):  # the worker processes inherit SIGINT's
-            return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
-    finally:
-        os.environ.clear()
-        os.environ.update(environment)
-
-
-@contextlib.contextmanager
-def _interrupts_ignored():
-    """SIGINT ignored while worker processes are started (they inherit it): a Ctrl-C in a terminal
-    reaches the whole process group, and only this process should handle it (it stops the cluster)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-def _quiet_distributed_logs():
-    """(Run in a worker of our own cluster when a sweep is interrupted: its cancelled case is not news.)"""
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
 
 def _native_units(fmu_dir):

@@ -20,7 +20,6 @@ from cosim.thesis.metrics import table_v8_record
 from cosim.fmi.identity import FmuFileError
 from cosim.thesis.stored import ResultFileWarning
 from cosim.thesis.sweep import (
-    CLUSTER_CONFIG,
     SweepCase,
     SweepError,
     grid_size,
@@ -30,6 +29,7 @@ from cosim.thesis.sweep import (
     sweep_cases,
     sweep_row,
 )
+from cosim.thesis.sweep import CASES_PER_TASK, _tasks
 
 STOP = 3.0  # s: long enough for the transient's metrics to differ between cases, short for the tests
 
@@ -298,27 +298,17 @@ def test_a_broken_fmu_is_refused_before_any_case_runs(fmu_paths, tmp_path):
         run_sweep(sweep_cases(), tmp_path / "out", fmu_dir, progress=False)
 
 
-def _dask_settings():
-    """(Run in a worker: the Dask settings it runs with.)"""
-    import dask
-
-    return {key: dask.config.get(key) for key in CLUSTER_CONFIG}
-
-
-def test_a_local_cluster_runs_with_the_sweep_settings_and_leaves_this_process_configuration_alone():
-    """CLUSTER_CONFIG reaches the scheduler and every worker process (the profiler off, one case per
-    worker thread at a time: a case never waits on a busy worker while another is idle); this
-    process' own Dask configuration is what it was."""
-    import dask
-    from dask.distributed import Client
-
-    before = {key: dask.config.get(key) for key in CLUSTER_CONFIG}
-    assert before != CLUSTER_CONFIG  # Dask's defaults differ: the test can fail
-    with local_cluster(2) as cluster, Client(cluster) as client:
-        assert list(client.run(_dask_settings).values()) == [CLUSTER_CONFIG, CLUSTER_CONFIG]
-        assert cluster.scheduler.WORKER_SATURATION == 1.0
-        assert {key: dask.config.get(key) for key in CLUSTER_CONFIG} == before
-    assert {key: dask.config.get(key) for key in CLUSTER_CONFIG} == before
+def test_tasks_hold_each_case_once_a_design_together_and_end_one_case_a_task():
+    """The native cases of one design (here: one theta20) share tasks of at most CASES_PER_TASK; the
+    last 2 x threads cases run alone; every case once. On the pythonfmu units every case alone."""
+    cases = sweep_cases(theta2=(0.0, 30.0, 60.0), step1=(5.0, 10.0, 20.0, 30.0, 40.0))
+    tasks = _tasks(cases, "native", threads=2)
+    assert sorted(c.key() for task in tasks for c in task) == sorted(c.key() for c in cases)
+    assert all(len(task) == 1 for task in tasks[-4:])
+    assert all(len({c.theta2 for c in task}) == 1 and len(task) <= CASES_PER_TASK for task in tasks)
+    assert max(len(task) for task in tasks) == CASES_PER_TASK  # grouped: 5 cases of a design, 4 together
+    assert all(len(task) == 1 for task in _tasks(cases, "python", threads=2))
+    assert all(len(task) == 1 for task in _tasks(cases[:4], "native", threads=2))  # no more than 2 x threads
 
 
 def test_a_local_cluster_leaves_this_process_environment_as_it_was():
