@@ -9,9 +9,10 @@ them for ``armcosim``), so the clock holds what a sweep does once its cluster is
 
 Beside it, how this machine scales independent work: the speed-up that two processes of the same
 pure-Python loop get over one (alone, then two at once), after each round of sweeps. On a 2-core VM
-whose cores the host shares with others it varies from moment to moment (1.4-2.0 x measured on an
-idle guest), and a sweep's speed-up varies with it. Every measurement is repeated (``--repeat``),
-interleaved, and given as best-of and median.
+whose cores the host shares with others it varies from minute to minute (1.15-2.5 x, median 1.45,
+in eight rounds on an idle guest: the loop alone is as unsteady as the pair), and a sweep's speed-up
+varies with it. Every measurement is repeated (``--repeat``), interleaved, and given as best-of and
+median.
 
 Run: python benchmarks/bench_sweep.py [--cases 12] [--workers 1,2] [--repeat 3] [--units native|python] [--cold]
 """
