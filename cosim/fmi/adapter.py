@@ -26,6 +26,7 @@ from fmpy.fmi2 import defaultCallbacks
 from cosim.errors import CoSimulationError, InputError, UnknownVariableError
 
 from .compiled_loop import Copy, DoStepCall, GetRealCall, InputCall, SetRealCall, jacobi_steps_function
+from .identity import file_version
 
 __all__ = ["FMI2_OK", "FMI2_WARNING", "FMI2_ERROR", "FMI2_FATAL", "FmuInstance", "RealAccessor", "RawReader",
            "JacobiCalls"]
@@ -60,9 +61,7 @@ _DESCRIPTIONS = {}  # (path, size, mtime) -> ModelDescription: a study loads the
 def _model_description(fmu, unzip):
     """The model description of ``fmu`` (extracted to ``unzip``), parsed once per version of the file
     in this process (read only: nothing here changes it)."""
-    path = Path(fmu).resolve()
-    status = path.stat()
-    key = (str(path), status.st_size, status.st_mtime_ns)
+    key = file_version(fmu)
     if key not in _DESCRIPTIONS:
         if len(_DESCRIPTIONS) >= 256:
             _DESCRIPTIONS.clear()

@@ -11,7 +11,7 @@ from xml.etree import ElementTree
 
 from cosim.errors import InputError
 
-__all__ = ["FmuFileError", "check_fmu_file", "fmu_identity"]
+__all__ = ["FmuFileError", "check_fmu_file", "fmu_identity", "file_version"]
 
 
 class FmuFileError(InputError):
@@ -82,3 +82,11 @@ def fmu_identity(path):
     attributes = check_fmu_file(path)
     return {"model": attributes.get("modelName"), "guid": attributes["guid"],
             "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest()}
+
+
+def file_version(path):
+    """``(resolved path, size, modification time in ns)``: a key of the file's content for caches that
+    keep what was computed from a file for as long as the file stays as it is."""
+    path = Path(path).resolve()
+    status = path.stat()
+    return str(path), status.st_size, status.st_mtime_ns

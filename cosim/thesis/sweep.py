@@ -38,7 +38,7 @@ from typing import Optional, Tuple
 from controller_fmu import THESIS_POLES
 from controller_fmu.digital import ARM_SAMPLE_PERIODS
 from cosim.errors import CoSimulationError, InputError
-from cosim.fmi.identity import fmu_identity
+from cosim.fmi.identity import file_version, fmu_identity
 from plant_fmu.parameters import TABLE_II_1
 
 from .cases import STOP_TIME, UNITS, Case
@@ -542,9 +542,7 @@ _IDENTITIES = {}  # (path, size, mtime) -> fmu_identity, in a worker: its cases 
 
 def _identity_here(path):
     """:func:`~cosim.fmi.identity.fmu_identity` of a file, computed once per version of it in this process."""
-    path = Path(path).resolve()
-    status = path.stat()
-    key = (str(path), status.st_size, status.st_mtime_ns)
+    key = file_version(path)
     if key not in _IDENTITIES:
         if len(_IDENTITIES) >= 1024:
             _IDENTITIES.clear()
