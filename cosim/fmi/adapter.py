@@ -26,10 +26,10 @@ from fmpy.fmi2 import defaultCallbacks
 from cosim.errors import CoSimulationError, InputError, UnknownVariableError
 
 from .compiled_loop import Copy, DoStepCall, GetRealCall, InputCall, SetRealCall, jacobi_steps_function
-from .identity import file_version
+from .identity import FileVersionCache
 
 __all__ = ["FMI2_OK", "FMI2_WARNING", "FMI2_ERROR", "FMI2_FATAL", "FmuInstance", "RealAccessor", "RawReader",
-           "JacobiCalls"]
+           "JacobiCalls", "model_description"]
 
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = 0, 1, 2, 3, 4
 _STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
@@ -55,18 +55,14 @@ class RealAccessor:
         self.values = (fmi2Real * self.count)()
 
 
-_DESCRIPTIONS = {}  # (path, size, mtime) -> ModelDescription: a study loads the same FMUs many times
+_DESCRIPTIONS = FileVersionCache()
 
 
-def _model_description(fmu, unzip):
-    """The model description of ``fmu`` (extracted to ``unzip``), parsed once per version of the file
-    in this process (read only: nothing here changes it)."""
-    key = file_version(fmu)
-    if key not in _DESCRIPTIONS:
-        if len(_DESCRIPTIONS) >= 256:
-            _DESCRIPTIONS.clear()
-        _DESCRIPTIONS[key] = read_model_description(unzip)
-    return _DESCRIPTIONS[key]
+def model_description(fmu):
+    """fmpy's ``read_model_description`` of an FMU file, parsed once per version of the file in this
+    process (a study loads the same FMUs many times, and asks their kind and settings for every loop;
+    read only: nothing here changes it)."""
+    return _DESCRIPTIONS.get(fmu, lambda: read_model_description(str(fmu)))
 
 
 class FmuInstance:
@@ -96,7 +92,7 @@ class FmuInstance:
         self._owned_directory = directory is None
         self._directory = Path(tempfile.mkdtemp(prefix="armcosim-") if directory is None else directory)
         unzip = extract(str(fmu), unzipdir=str(self._directory))
-        self.description = _model_description(fmu, unzip)
+        self.description = model_description(fmu)
         if self.description.coSimulation is None:
             raise InputError(f"{name}: {Path(fmu).name} is not a co-simulation FMU")
         self.variables = {v.name: v for v in self.description.modelVariables}

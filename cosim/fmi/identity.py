@@ -11,7 +11,7 @@ from xml.etree import ElementTree
 
 from cosim.errors import InputError
 
-__all__ = ["FmuFileError", "check_fmu_file", "fmu_identity", "file_version"]
+__all__ = ["FmuFileError", "check_fmu_file", "fmu_identity", "file_version", "FileVersionCache"]
 
 
 class FmuFileError(InputError):
@@ -90,3 +90,28 @@ def file_version(path):
     path = Path(path).resolve()
     status = path.stat()
     return str(path), status.st_size, status.st_mtime_ns
+
+
+class FileVersionCache:
+    """What was computed from a file, kept while the file stays as it is (:func:`file_version`), for one
+    process; at most ``limit`` files (then it starts afresh).
+
+    Examples
+    --------
+    >>> cache = FileVersionCache(limit=8)
+    >>> cache.get(__file__, lambda: 1), cache.get(__file__, lambda: 2)
+    (1, 1)
+    """
+
+    def __init__(self, limit=256):
+        self._limit = limit
+        self._values = {}
+
+    def get(self, path, compute):
+        """The value for ``path``: ``compute()`` on the first call for this version of the file."""
+        key = file_version(path)
+        if key not in self._values:
+            if len(self._values) >= self._limit:
+                self._values.clear()
+            self._values[key] = compute()
+        return self._values[key]

@@ -357,8 +357,6 @@ class Input:
             self.groups.append((unit, group[1], np.ascontiguousarray(values.T), changes.astype(np.uint8)))
             for k in np.flatnonzero(changes).tolist():
                 self._changed.setdefault(k, []).append(group)
-        #: The steps at which some input changes (an input keeps its value until set again).
-        self.steps = set(self._changed)
 
     def apply(self, step):
         """Set the inputs that change at ``step`` (an index of the schedule), before its doStep."""

@@ -11,7 +11,6 @@ path assumes about u matches what the plant applies: with inputs held by both FM
 our extrapolation (any third-party FMU) holds its inputs; then the controller assumes held u on its
 K(s)u path and extrapolates y linearly (7.3e-4 deg at 0.1 ms, 4.3e-3 deg at 0.5 ms on the linear arm).
 """
-import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -19,12 +18,12 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
-from fmpy import read_model_description
 
 from controller_fmu import THESIS_OBSERVER_POLES, THESIS_POLES, manipulator_design
 from controller_fmu.digital import METHODS
 from cosim.analysis.coupling import CouplingSetting, stability_limit
 from cosim.errors import InputError
+from cosim.fmi.adapter import model_description
 from cosim.fmi.container import write_container_fmu
 from cosim.fmi.master import Master, communication_steps, sampling_problems
 from cosim.fmi.ssp import write_ssp
@@ -116,19 +115,6 @@ UNITS = {
 class CouplingError(InputError):
     """A communication step or extrapolation setting that is known to make the loop diverge."""
 
-
-
-@functools.lru_cache(maxsize=256)
-def _read_description(path, modified_ns, size):
-    return read_model_description(path)
-
-
-def model_description(fmu):
-    """fmpy's ``read_model_description`` of an FMU file, parsed once per version of the file in this
-    process (a study asks a controller's kind, design and sample period for every loop it runs)."""
-    path = Path(fmu)
-    status = path.stat()
-    return _read_description(str(path), status.st_mtime_ns, status.st_size)
 
 
 def controller_start_values(theta_eq, poles=THESIS_POLES, observer_poles=THESIS_OBSERVER_POLES, kv=None):

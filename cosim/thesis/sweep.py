@@ -38,7 +38,7 @@ from typing import Optional, Tuple
 from controller_fmu import THESIS_POLES
 from controller_fmu.digital import ARM_SAMPLE_PERIODS
 from cosim.errors import CoSimulationError, InputError
-from cosim.fmi.identity import file_version, fmu_identity
+from cosim.fmi.identity import FileVersionCache, fmu_identity
 from plant_fmu.parameters import TABLE_II_1
 
 from .cases import STOP_TIME, UNITS, Case
@@ -537,17 +537,12 @@ def _fmu_identities(case, fmu_dir, stop_time, units, identify):
     return {path.stem: identify(path) for path in paths}
 
 
-_IDENTITIES = {}  # (path, size, mtime) -> fmu_identity, in a worker: its cases share a few FMUs
+_IDENTITIES = FileVersionCache(limit=1024)  # in a worker: its cases share a few FMUs
 
 
 def _identity_here(path):
     """:func:`~cosim.fmi.identity.fmu_identity` of a file, computed once per version of it in this process."""
-    key = file_version(path)
-    if key not in _IDENTITIES:
-        if len(_IDENTITIES) >= 1024:
-            _IDENTITIES.clear()
-        _IDENTITIES[key] = fmu_identity(path)
-    return _IDENTITIES[key]
+    return _IDENTITIES.get(path, lambda: fmu_identity(path))
 
 
 def _sweep_rows(cases, fmu_dir, stop_time, units):
