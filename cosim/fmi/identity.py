@@ -108,8 +108,12 @@ class FileVersionCache:
         self._values = {}
 
     def get(self, path, compute):
-        """The value for ``path``: ``compute()`` on the first call for this version of the file."""
-        key = file_version(path)
+        """The value for ``path``: ``compute()`` on the first call for this version of the file (on
+        every call for a missing file, which has no version: ``compute`` then says what is wrong)."""
+        try:
+            key = file_version(path)
+        except FileNotFoundError:
+            return compute()
         if key not in self._values:
             if len(self._values) >= self._limit:
                 self._values.clear()

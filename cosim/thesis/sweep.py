@@ -175,8 +175,12 @@ class SweepCase:
 
     def key(self):
         """A name for the case's result file, the same for the same case in any sweep."""
-        text = json.dumps(_plain(dataclasses.asdict(self)), sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        key = self.__dict__.get("_key")
+        if key is None:  # kept beside the fields (not one of them): a sweep asks each case's key often
+            text = json.dumps(_plain(dataclasses.asdict(self)), sort_keys=True)
+            key = hashlib.sha256(text.encode()).hexdigest()[:16]
+            object.__setattr__(self, "_key", key)
+        return key
 
     def thesis_cases(self, stop_time=STOP_TIME, units="python"):
         """The linear (unless ``linear`` is False) and the nonlinear :class:`~cosim.thesis.cases.Case` of this
@@ -402,14 +406,10 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
         raise SweepError(problems)
     fmu_dir = Path(fmu_dir)
     needed = sorted({name for case in cases for name in _CASE_FMUS[case.controller]})
-    identities = {name: fmu_identity(fmu_dir / f"{name}.fmu") for name in needed}
+    for name in needed:  # each FMU checked and hashed once per version of it in this process
+        _identity_here(fmu_dir / f"{name}.fmu")
     if units == "native":
         units = _native_units(fmu_dir)
-
-    def identify(path):  # each FMU hashed once per sweep here
-        if path.stem not in identities:
-            identities[path.stem] = fmu_identity(path)
-        return identities[path.stem]
 
     if any(case.controller == "digital" and case.sample_period is None for case in cases):
         default = sample_period_of(fmu_dir / "DigitalPolePlacementController.fmu")
@@ -429,7 +429,7 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
         path = out_dir / "cases" / f"{key}.json"
         if key in done or not path.exists():
             continue
-        inputs = _inputs(case, stop_time, _fmu_identities(case, fmu_dir, stop_time, units, identify))
+        inputs = _inputs(case, stop_time, _fmu_identities(case, fmu_dir, stop_time, units))
         row, why = _stored_row(path, case, inputs)
         if row is None:
             recomputed[why] = recomputed.get(why, 0) + 1
@@ -479,7 +479,7 @@ def run_sweep(cases, out_dir, fmu_dir, swept=(), scheduler=None, workers=None, p
                         if fmus is None:  # the case failed before its FMUs were known there
                             # a design that cannot be built or an unreadable FMU: then none are recorded
                             with contextlib.suppress(ValueError, RuntimeError, OSError):
-                                fmus = _fmu_identities(case, fmu_dir, stop_time, units, identify)
+                                fmus = _fmu_identities(case, fmu_dir, stop_time, units)
                         write_json(out_dir / "cases" / f"{case.key()}.json",
                                    {"format": _CASE_FORMAT, "version": RESULT_VERSION, "key": case.key(),
                                     "inputs": _inputs(case, stop_time, fmus or {}), "row": row})
@@ -524,8 +524,8 @@ def _native_units(fmu_dir):
     return "native"
 
 
-def _fmu_identities(case, fmu_dir, stop_time, units, identify):
-    """``identify(path)`` of every FMU a case's loops run, by name: on the native units the arms and
+def _fmu_identities(case, fmu_dir, stop_time, units):
+    """The identities (:func:`_identity_here`) of every FMU a case's loops run, by name: on the native units the arms and
     the design's native controller (built into ``fmu_dir/designs`` if missing, by
     :func:`~cosim.thesis.experiments.case_fmus`), on the pythonfmu units those of its controller."""
     fmu_dir = Path(fmu_dir)
@@ -534,10 +534,10 @@ def _fmu_identities(case, fmu_dir, stop_time, units, identify):
         paths = sorted({path for loop in loops for path in case_fmus(loop, fmu_dir)}, key=lambda path: path.stem)
     else:
         paths = [fmu_dir / f"{name}.fmu" for name in _CASE_FMUS[case.controller]]
-    return {path.stem: identify(path) for path in paths}
+    return {path.stem: _identity_here(path) for path in paths}
 
 
-_IDENTITIES = FileVersionCache(limit=1024)  # in a worker: its cases share a few FMUs
+_IDENTITIES = FileVersionCache(limit=1024)  # a worker's cases share a few FMUs, as do the sweeps of a process
 
 
 def _identity_here(path):
@@ -553,7 +553,7 @@ def _sweep_rows(cases, fmu_dir, stop_time, units):
     for case in cases:
         fmus = None
         try:
-            fmus = _fmu_identities(case, fmu_dir, stop_time, units, _identity_here)
+            fmus = _fmu_identities(case, fmu_dir, stop_time, units)
             row = sweep_row(case, fmu_dir, stop_time, units)
         except Exception as error:  # noqa: BLE001 - a bug or an FMU that cannot be built: this case's failure
             row = _failed_row(case, f"{type(error).__name__}: {error}")
