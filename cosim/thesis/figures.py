@@ -44,6 +44,18 @@ def _envelope(time, values, bins=ENVELOPE_BINS):
     return time[keep], values[keep]
 
 
+def _four_panels(plt):
+    """A 2 x 2 figure of Chapter V's layout, 11 x 7.5 in, with fixed margins: room for the suptitle,
+    the panel titles and the tick labels, which are kept short (a power of ten above the axis for
+    values below 1e-3 or from 1e4 on). A layout engine measures every tick label of every panel and
+    draws twice, more than half of such a figure's time, for the same result here."""
+    figure, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+    figure.subplots_adjust(left=0.075, right=0.985, bottom=0.07, top=0.915, wspace=0.2, hspace=0.3)
+    for axis in axes.ravel():
+        axis.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))
+    return figure, axes
+
+
 def _plot_series(axis, time, values, *args, **kwargs):
     """``axis.plot`` of a time series through its :func:`_envelope`."""
     return axis.plot(*_envelope(time, values), *args, **kwargs)
@@ -82,7 +94,7 @@ def four_panel_figure(linear, nonlinear, path, title, tau_max=4.3, command=None,
         (times, v1, v2) in s and rad, drawn dashed in (a) and (b).
     """
     plt = _pyplot()
-    figure, axes = plt.subplots(2, 2, figsize=(11, 7.5), constrained_layout=True)
+    figure, axes = _four_panels(plt)
     for axis, result, name in ((axes[0, 0], linear, "(a) " + labels[0]), (axes[0, 1], nonlinear, "(b) " + labels[1])):
         _plot_series(axis, result["time"], np.degrees(result["theta1"]), label="theta1")
         _plot_series(axis, result["time"], np.degrees(result["theta2"]), label="theta2")
@@ -118,7 +130,7 @@ def four_panel_figure(linear, nonlinear, path, title, tau_max=4.3, command=None,
 def trajectory_figure(nonlinear, linear, command_xy, path, title, tau_max=4.3):
     """Figures V.16-V.17: (a) commands, (b) end-effector path and error, (c), (d) torques."""
     plt = _pyplot()
-    figure, axes = plt.subplots(2, 2, figsize=(11, 7.5), constrained_layout=True)
+    figure, axes = _four_panels(plt)
     axis = axes[0, 0]
     for joint in ("1", "2"):
         command = nonlinear["v" + joint] if "v" + joint in nonlinear.dtype.names else nonlinear["theta" + joint]
