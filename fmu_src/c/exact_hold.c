@@ -1,6 +1,6 @@
 /*
- * exact_hold.c -- the matrix exponential, the exact step map of a polynomial input hold, and the input
- * history (exact_hold.h).
+ * exact_hold.c -- the matrix exponential, the exact step map of a polynomial input hold and its cache per
+ * step, and the input history (exact_hold.h).
  *
  * Part of planar-arm-cosim. matrix_exponential is Higham's scaling and squaring with the [13/13] Pade
  * approximant ("The scaling and squaring method for the matrix exponential revisited", SIAM J. Matrix
@@ -161,6 +161,50 @@ double canonical_step(double h) {
     char text[40];
     snprintf(text, sizeof text, "%.12g", h);
     return strtod(text, NULL);
+}
+
+/* the map of the canonical step h, its unused entries 0 (so that a restored map compares bytewise) */
+static int build_map(int n, int m, const double *A, const double *B, int order, double h, HoldMap *map) {
+    map->h = h;
+    map->h_exact = h;
+    memset(map->phi, 0, sizeof map->phi);
+    memset(map->gamma, 0, sizeof map->gamma);
+    return polynomial_hold(n, m, A, B, h, order, map->phi, map->gamma);
+}
+
+void hold_map_cache_clear(HoldMapCache *cache) { cache->used = 0; }
+
+const HoldMap *hold_map(HoldMapCache *cache, int n, int m, const double *A, const double *B, int order, double h) {
+    double canonical;
+    int j;
+    for (j = 0; j < cache->used; ++j)
+        if (cache->maps[j].h_exact == h) return &cache->maps[j];
+    canonical = canonical_step(h);
+    for (j = 0; j < cache->used; ++j)
+        if (cache->maps[j].h == canonical) {
+            cache->maps[j].h_exact = h;
+            return &cache->maps[j];
+        }
+    if (cache->used >= HOLD_MAX_MAPS) cache->used = 0; /* start afresh (the maps depend on h only) */
+    if (build_map(n, m, A, B, order, canonical, &cache->maps[cache->used]) != 0) return NULL;
+    cache->maps[cache->used].h_exact = h;
+    return &cache->maps[cache->used++];
+}
+
+int hold_map_cache_is_valid(const HoldMapCache *cache, int n, int m, const double *A, const double *B, int order) {
+    int j;
+    if (cache->used < 0 || cache->used > HOLD_MAX_MAPS) return 0;
+    for (j = 0; j < cache->used; ++j) {
+        HoldMap check;
+        const HoldMap *map = &cache->maps[j];
+        if (!(map->h > 0.0 && isfinite(map->h) && canonical_step(map->h) == map->h
+              && canonical_step(map->h_exact) == map->h))
+            return 0;
+        if (build_map(n, m, A, B, order, map->h, &check) != 0 || memcmp(check.phi, map->phi, sizeof check.phi) != 0
+            || memcmp(check.gamma, map->gamma, sizeof check.gamma) != 0)
+            return 0;
+    }
+    return 1;
 }
 
 void history_push(InputHistory *history, int order, double t, double a, double b) {

@@ -21,21 +21,14 @@
 #define SLIP_ANGLE (PI / 4.0) /* the end of the linear range: 45 electrical degrees */
 #define NX 6
 #define NU 2
-#define MAX_MAPS 16
 
-typedef struct {
-    double h, h_exact; /* the canonical step, the last exact step mapped to it */
-    double phi[NX * NX];
-    double gamma[(HOLD_MAX_ORDER + 1) * NX * NU];
-} StepMap;
+typedef char check_hold_bounds[(NX <= HOLD_MAX_STATES && NU <= HOLD_MAX_INPUTS) ? 1 : -1];
 
 typedef struct {
     double dx[NX];
     double A[NX * NX], B[NX * NU]; /* the linearisation for the parameters (checked on restore) */
     InputHistory history;
-    int32_t maps_used;
-    int32_t reserved;
-    StepMap maps[MAX_MAPS];
+    HoldMapCache maps; /* of A, B and input_extrapolation_order */
 } ModelData;
 
 const size_t model_data_size = sizeof(ModelData);
@@ -60,32 +53,6 @@ static void linearisation(const double *r, double A[NX * NX], double B[NX * NU])
     memcpy(A + 3 * NX, row4, sizeof row4);
     B[4 * NU + 0] = r[R_kv] * 1.0; /* Eq. II.3.10: x5' = kv u1, x6' = kv u2 */
     B[5 * NU + 1] = r[R_kv] * 1.0;
-}
-
-static int build_map(const ModelData *m, int order, double h, StepMap *map) {
-    map->h = h;
-    map->h_exact = h;
-    memset(map->gamma, 0, sizeof map->gamma);
-    return polynomial_hold(NX, NU, m->A, m->B, h, order, map->phi, map->gamma);
-}
-
-static const StepMap *step_map(Instance *c, double h) {
-    FmuState *s = fmu_state(c);
-    ModelData *m = (ModelData *)MODEL_DATA(c);
-    double canonical;
-    int j;
-    for (j = 0; j < m->maps_used; ++j)
-        if (m->maps[j].h_exact == h) return &m->maps[j];
-    canonical = canonical_step(h);
-    for (j = 0; j < m->maps_used; ++j)
-        if (m->maps[j].h == canonical) {
-            m->maps[j].h_exact = h;
-            return &m->maps[j];
-        }
-    if (m->maps_used >= MAX_MAPS) m->maps_used = 0; /* start afresh (the maps depend on h only) */
-    if (build_map(m, s->i[I_input_extrapolation_order], canonical, &m->maps[m->maps_used]) != 0) return NULL;
-    m->maps[m->maps_used].h_exact = h;
-    return &m->maps[m->maps_used++];
 }
 
 static void outputs(Instance *c) {
@@ -114,7 +81,7 @@ static void initial_state(Instance *c) {
     memset(m->dx, 0, sizeof m->dx);
     memset(&m->history, 0, sizeof m->history);
     linearisation(s->r, m->A, m->B);
-    m->maps_used = 0;
+    hold_map_cache_clear(&m->maps);
     outputs(c);
 }
 
@@ -141,13 +108,13 @@ Status model_do_step(Instance *c, double t, double h, double *end) {
     FmuState *s = fmu_state(c);
     ModelData *m = (ModelData *)MODEL_DATA(c);
     double u[6], dx[NX];
-    const StepMap *map;
+    const HoldMap *map;
     int n, i, j, k;
     char text[40];
     (void)end;
     history_push(&m->history, s->i[I_input_extrapolation_order], t, s->r[R_u1], s->r[R_u2]);
     n = history_coefficients(&m->history, u); /* u is its own deviation: the equilibrium input is 0 */
-    map = step_map(c, h);
+    map = hold_map(&m->maps, NX, NU, m->A, m->B, s->i[I_input_extrapolation_order], h);
     if (map == NULL)
         return fmu_fail(c, "fmi2DoStep: the step map for communicationStepSize %s s is not finite",
                         fmu_format_real(text, h));
@@ -168,20 +135,9 @@ Status model_do_step(Instance *c, double t, double h, double *end) {
 int model_state_is_valid(const FmuState *s) {
     const ModelData *m = (const ModelData *)(const void *)s->model_data;
     double A[NX * NX], B[NX * NU];
-    int j, order = s->i[I_input_extrapolation_order];
+    int order = s->i[I_input_extrapolation_order];
     linearisation(s->r, A, B);
     if (memcmp(A, m->A, sizeof A) != 0 || memcmp(B, m->B, sizeof B) != 0) return 0; /* the state's parameters' */
     if (!fmu_all_finite(m->dx, NX) || !history_is_valid(&m->history, order)) return 0;
-    if (m->maps_used < 0 || m->maps_used > MAX_MAPS) return 0;
-    for (j = 0; j < m->maps_used; ++j) { /* a stored map must be the map of its step */
-        StepMap check;
-        const StepMap *map = &m->maps[j];
-        if (!(map->h > 0.0 && isfinite(map->h) && canonical_step(map->h) == map->h
-              && canonical_step(map->h_exact) == map->h))
-            return 0;
-        if (build_map(m, order, map->h, &check) != 0 || memcmp(check.phi, map->phi, sizeof check.phi) != 0
-            || memcmp(check.gamma, map->gamma, sizeof check.gamma) != 0)
-            return 0;
-    }
-    return 1;
+    return hold_map_cache_is_valid(&m->maps, NX, NU, m->A, m->B, order);
 }

@@ -31,18 +31,11 @@
 #define NX 4 /* compensator states */
 #define NI 4 /* its inputs: u1, u2, y1, y2 */
 #define NZ (NX + 4)
-#define MAX_MAPS 16
 
 typedef char check_ac[(Ac_ROWS == NX && Ac_COLS == NX) ? 1 : -1];
 typedef char check_bc[(Bc_ROWS == NX && Bc_COLS == NI) ? 1 : -1];
 typedef char check_u[(U_ROWS == 2 && U_COLS == NZ) ? 1 : -1];
-
-typedef struct {
-    double h;       /* the canonical step the map is for */
-    double h_exact; /* the last exact step that was mapped to it */
-    double phi[NX * NX];
-    double gamma[(HOLD_MAX_ORDER + 1) * NX * NI];
-} StepMap;
+typedef char check_hold_bounds[(NX <= HOLD_MAX_STATES && NI <= HOLD_MAX_INPUTS) ? 1 : -1];
 
 typedef struct {
     double x[NX];
@@ -54,42 +47,16 @@ typedef struct {
     int32_t stepped; /* a doStep since initialisation: then the first u read counts, else the last */
     int32_t fresh[2]; /* y1, y2 set since the last doStep */
     int32_t stale;    /* the outputs are not those of the current inputs */
-    int32_t maps_used;
-    StepMap maps[MAX_MAPS];
+    int32_t reserved;
+    HoldMapCache maps; /* of Ac, Bc and map_order */
 } ModelData;
 
 const size_t model_data_size = sizeof(ModelData);
 
+/* the order of the maps: one map for both input paths, so the higher of their two orders */
 static int map_order(const FmuState *s) {
     int oy = s->i[I_input_extrapolation_order], ou = s->i[I_u_path_extrapolation_order];
     return oy > ou ? oy : ou;
-}
-
-static int build_map(const FmuState *s, double h, StepMap *map) {
-    map->h = h;
-    map->h_exact = h;
-    memset(map->gamma, 0, sizeof map->gamma);
-    return polynomial_hold(NX, NI, s->r + R_Ac, s->r + R_Bc, h, map_order(s), map->phi, map->gamma);
-}
-
-/* the map for step h: by the exact step first, else by the canonical one (built on first use) */
-static const StepMap *step_map(Instance *c, double h) {
-    FmuState *s = fmu_state(c);
-    ModelData *m = (ModelData *)MODEL_DATA(c);
-    double canonical;
-    int j;
-    for (j = 0; j < m->maps_used; ++j)
-        if (m->maps[j].h_exact == h) return &m->maps[j];
-    canonical = canonical_step(h);
-    for (j = 0; j < m->maps_used; ++j)
-        if (m->maps[j].h == canonical) {
-            m->maps[j].h_exact = h;
-            return &m->maps[j];
-        }
-    if (m->maps_used >= MAX_MAPS) m->maps_used = 0; /* start afresh (the maps depend on h only) */
-    if (build_map(s, canonical, &m->maps[m->maps_used]) != 0) return NULL;
-    m->maps[m->maps_used].h_exact = h;
-    return &m->maps[m->maps_used++];
 }
 
 static void outputs(Instance *c) {
@@ -120,7 +87,7 @@ static void initial_state(ModelData *m) {
     m->y_ext_valid = 0;
     m->stepped = 0;
     m->fresh[0] = m->fresh[1] = 0;
-    m->maps_used = 0;
+    hold_map_cache_clear(&m->maps);
 }
 
 Status model_values_changed(Instance *c) {
@@ -178,7 +145,7 @@ Status model_do_step(Instance *c, double t, double h, double *end) {
     const double *r = s->r;
     const double eq1 = r[R_theta1_eq], eq2 = r[R_theta2_eq];
     double cu[6], cy[6], x[NX], ua, ub;
-    const StepMap *map;
+    const HoldMap *map;
     int nu, ny, i, k;
     char text[40];
     (void)end;
@@ -196,7 +163,7 @@ Status model_do_step(Instance *c, double t, double h, double *end) {
     m->y_ext_valid = ny > 2;
     cy[0] -= eq1; /* the compensator sees y - theta_eq */
     cy[1] -= eq2;
-    map = step_map(c, h);
+    map = hold_map(&m->maps, NX, NI, r + R_Ac, r + R_Bc, map_order(s), h);
     if (map == NULL)
         return fmu_fail(c, "fmi2DoStep: the step map for communicationStepSize %s s is not finite",
                         fmu_format_real(text, h));
@@ -232,16 +199,5 @@ int model_state_is_valid(const FmuState *s) {
     if ((m->y_ext_valid != 0 && m->y_ext_valid != 1) || (m->stepped != 0 && m->stepped != 1)
         || (m->stale != 0 && m->stale != 1) || (m->y_ext_valid && !fmu_all_finite(m->y_ext, 2)))
         return 0;
-    if (m->maps_used < 0 || m->maps_used > MAX_MAPS) return 0;
-    for (j = 0; j < m->maps_used; ++j) { /* a stored map must be the map of its step */
-        StepMap check;
-        const StepMap *map = &m->maps[j];
-        if (!(map->h > 0.0 && isfinite(map->h) && canonical_step(map->h) == map->h
-              && canonical_step(map->h_exact) == map->h))
-            return 0;
-        if (build_map(s, map->h, &check) != 0 || memcmp(check.phi, map->phi, sizeof check.phi) != 0
-            || memcmp(check.gamma, map->gamma, sizeof check.gamma) != 0)
-            return 0;
-    }
-    return 1;
+    return hold_map_cache_is_valid(&m->maps, NX, NI, s->r + R_Ac, s->r + R_Bc, map_order(s));
 }
