@@ -157,11 +157,14 @@ def build_fmus(out_dir, which=None):
 #: The exact discretisation of a polynomial input hold (and the input history), shared by the native
 #: models that integrate a linear system exactly.
 EXACT_HOLD_SOURCES = ("exact_hold.c", "exact_hold.h")
+#: The arm's parameter rule its variable table cannot say (the payload bound), shared by the native arms.
+ARM_PARAMETER_SOURCES = ("arm_parameters.h",)
 
 #: The native C FMUs of the arm: name -> (model file in fmu_src/c, its variable table and texts).
 _NATIVE_FMUS = {
     "PlanarArmC": dict(
         model_source="planar_arm.c",
+        model_sources=ARM_PARAMETER_SOURCES,
         variables=armcosim_arm_variables.planar_arm_c_variables,
         description=armcosim_arm_variables.PLANAR_ARM_C_DESCRIPTION,
         log_categories=armcosim_arm_variables.PLANAR_ARM_C_LOG_CATEGORIES,
@@ -173,7 +176,7 @@ _NATIVE_FMUS = {
     ),
     "PlanarArmLinearC": dict(
         model_source="planar_arm_linear.c",
-        model_sources=EXACT_HOLD_SOURCES,
+        model_sources=ARM_PARAMETER_SOURCES + EXACT_HOLD_SOURCES,
         variables=armcosim_arm_variables.plant_variables,
         description=(
             "Two-link planar arm with stepper drives linearised at its initial angles (Doustmohammadi 1991, "

@@ -24,6 +24,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "arm_parameters.h"
 #include "model.h"
 
 #define PI 3.141592653589793
@@ -368,15 +369,7 @@ static void initial_state(Instance *c) {
 }
 
 Status model_values_changed(Instance *c) {
-    const FmuState *s = fmu_state(c);
-    /* the one bound the variable table cannot say, as plant_fmu.parameters.ArmParameters.validate */
-    double max_payload = MODEL_MAX_PAYLOAD_RATIO * (s->r[R_m1] + s->r[R_m2]);
-    if (s->r[R_payload] > max_payload) {
-        char ratio[40], bound[40], value[40];
-        return fmu_fail(c, "payload must be at most %s (m1 + m2) = %s kg, got %s kg",
-                        fmu_format_real(ratio, MODEL_MAX_PAYLOAD_RATIO), fmu_format_real(bound, max_payload),
-                        fmu_format_real(value, s->r[R_payload]));
-    }
+    if (arm_check_payload(c) != STATUS_OK) return STATUS_ERROR; /* the bound the variable table cannot say */
     initial_state(c);
     return STATUS_OK;
 }

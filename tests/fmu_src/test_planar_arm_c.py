@@ -237,10 +237,12 @@ def test_bad_values_return_fmi2error_naming_the_variable(arm_c, name, value, mes
     ({"m1": 10.0, "payload": 1.001 * ArmParameters().max_payload}, False),  # the bound follows m1 + m2
     ({"m1": 10.0, "payload": 1.001 * ArmParameters(m1=10.0).max_payload}, True),
 ])
-def test_the_payload_is_bounded_as_in_arm_parameters(arm_c, values, refused):
+@pytest.mark.parametrize("name", ["PlanarArmC", "PlanarArmLinearC"])
+def test_the_payload_is_bounded_as_in_arm_parameters(native_fmu_paths, name, values, refused):
     """The bound that depends on other parameters (payload <= MAX_PAYLOAD_RATIO (m1 + m2)), which the
-    variable table cannot state: PlanarArmC applies ArmParameters.validate's rule (plant_fmu.parameters)."""
-    instance = Extracted(arm_c).instance()
+    variable table cannot state: both native arms apply ArmParameters.validate's rule (plant_fmu.parameters)
+    and say the bound and the value (each the shortest decimal that reads back to the double)."""
+    instance = Extracted(native_fmu_paths[name]).instance()
     try:
         instance.fmu.setupExperiment(startTime=0.0)
         instance.fmu.enterInitializationMode()
@@ -248,7 +250,9 @@ def test_the_payload_is_bounded_as_in_arm_parameters(arm_c, values, refused):
             with pytest.raises(FMICallException) as caught:
                 instance.set(**values)
             assert caught.value.status == 3
-            assert any("payload must be at most 10 (m1 + m2)" in text for _, text in instance.messages)
+            bound = ArmParameters(**{k: v for k, v in values.items() if k != "payload"}).max_payload
+            message = f"payload must be at most 10 (m1 + m2) = {bound!r} kg, got {values['payload']!r} kg"
+            assert any(text == message for _, text in instance.messages), (message, instance.messages)
         else:
             instance.set(**values)
             instance.fmu.exitInitializationMode()
