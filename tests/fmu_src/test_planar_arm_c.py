@@ -38,11 +38,7 @@ def drive(path, start_values, inputs, steps):
     """Outputs (OUTPUTS and slip) after every step of an arm FMU driven with u = inputs[k] over step k."""
     instance = Extracted(path).instance()
     try:
-        fmu = instance.fmu
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        instance.set(**start_values)
-        fmu.exitInitializationMode()
+        fmu = instance.initialize(**start_values).fmu
         vr_u, vr_out, vr_slip = instance.vr(["u1", "u2"]), instance.vr(OUTPUTS), instance.vr(["slip"])
         rows, time = [], 0.0
         for u, h in zip(inputs, steps):
