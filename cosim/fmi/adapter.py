@@ -14,17 +14,16 @@ fmi2Fatal, so a refused input of our pythonfmu FMUs ends its instance this way.
 """
 import ctypes
 import math
-import shutil
-import tempfile
 from pathlib import Path
 
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference
 from fmpy.fmi2 import defaultCallbacks
 
 from cosim.errors import CoSimulationError, InputError, UnknownVariableError
 
+from . import extraction
 from .compiled_loop import Copy, DoStepCall, GetRealCall, InputCall, SetRealCall, jacobi_steps_function
 from .identity import FileVersionCache
 
@@ -65,6 +64,27 @@ def model_description(fmu):
     return _DESCRIPTIONS.get(fmu, lambda: read_model_description(str(fmu)))
 
 
+class _LoadedSlave(FMU2Slave):
+    """fmpy's FMU2Slave over a library that another FMU2Slave of this process loaded from the same file
+    and keeps loaded (a shared :class:`~cosim.fmi.extraction.Extraction`'s ``library``).
+
+    It loads the library itself (its own reference, released by ``freeInstance`` as fmpy does), but
+    takes the FMI functions fmpy configured for the other (``_loadFunctions`` inspects the signatures
+    of all of them, about 2 ms an instance): the same handle, so the same functions.
+    """
+
+    def __init__(self, loaded, **kwargs):
+        self._loaded = loaded
+        super().__init__(**kwargs)
+
+    def _loadFunctions(self):
+        if self.dll._handle != self._loaded.dll._handle:  # not the library loaded before: configure it
+            super()._loadFunctions()
+            return
+        self.dll = self._loaded.dll
+        self._functions = dict(self._loaded._functions)
+
+
 class FmuInstance:
     """A co-simulation FMU, extracted and loaded, with an explicit, status-checked lifecycle.
 
@@ -75,7 +95,10 @@ class FmuInstance:
     fmu : path-like
         The ``.fmu`` archive.
     directory : path-like, optional
-        Where to extract it; default a fresh temporary folder, removed by :meth:`free`.
+        Extract it there for this instance alone (and leave it). Default: the extraction of this
+        version of the file that every instance in this process shares, its library loaded once
+        (:mod:`cosim.fmi.extraction`; an FMU that says it can be instantiated only once per process
+        gets a temporary folder of its own, removed by :meth:`free`).
 
     Examples
     --------
@@ -89,19 +112,20 @@ class FmuInstance:
     def __init__(self, name, fmu, directory=None):
         self.name = name
         self.messages = []  # (status, text) as the FMU logged them
-        self._owned_directory = directory is None
-        self._directory = Path(tempfile.mkdtemp(prefix="armcosim-") if directory is None else directory)
-        unzip = extract(str(fmu), unzipdir=str(self._directory))
         self.description = model_description(fmu)
         if self.description.coSimulation is None:
             raise InputError(f"{name}: {Path(fmu).name} is not a co-simulation FMU")
         self.variables = {v.name: v for v in self.description.modelVariables}
-        self._slave = FMU2Slave(
-            guid=self.description.guid,
-            unzipDirectory=unzip,
-            modelIdentifier=self.description.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
+        self._extraction = extraction.acquire(fmu, self.description, directory)
+        self._freed = False
+        try:
+            arguments = dict(guid=self.description.guid, unzipDirectory=str(self._extraction.folder),
+                             modelIdentifier=self.description.coSimulation.modelIdentifier, instanceName=name)
+            loaded = self._extraction.library
+            self._slave = FMU2Slave(**arguments) if loaded is None else _LoadedSlave(loaded, **arguments)
+        except BaseException:
+            extraction.release(self._extraction)
+            raise
         self._logger = fmi2CallbackLoggerTYPE(self._log)  # kept alive as long as the instance
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = self._logger
@@ -226,16 +250,21 @@ class FmuInstance:
         self._lifecycle("fmi2Terminate", self._slave.terminate)
 
     def free(self):
-        """fmi2FreeInstance (skipped after fmi2Fatal), unload the library, remove the extraction."""
+        """fmi2FreeInstance (skipped after fmi2Fatal), release this instance's reference to the library,
+        hand back the extraction (:func:`cosim.fmi.extraction.release`). A second call does nothing."""
+        if self._freed:
+            return
+        self._freed = True
         try:
             # after fmi2Fatal not even the library is unloaded: its code may still hold the instance
             if self.instantiated and self.status != FMI2_FATAL:
-                self._slave.freeInstance()
+                self._slave.freeInstance()  # fmpy's: fmi2FreeInstance, then the library reference
+            elif self.status != FMI2_FATAL:
+                self._slave.freeLibrary()
         finally:
             self.instantiated = False
             self._component = None
-            if self._owned_directory:
-                shutil.rmtree(self._directory, ignore_errors=True)
+            extraction.release(self._extraction, retire=self.status == FMI2_FATAL)
 
     # -- the hot calls of a step ---------------------------------------------------------------
 
