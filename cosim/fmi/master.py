@@ -11,7 +11,9 @@ initialisation mode, where the controller's direct feedthrough from y is resolve
 
 Results are numpy structured arrays with a ``time`` field, FMPy's result style.
 """
+import functools
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,6 +30,8 @@ __all__ = [
     "Master",
     "Input",
     "Recorder",
+    "Schedule",
+    "communication_schedule",
     "communication_steps",
     "recording_steps",
     "sampling_problems",
@@ -268,7 +272,7 @@ class Master:
             raise InputError(
                 f"initial_step must be in (0, step_size] and growth > 1; got {initial_step!r}, {growth!r}"
             )
-        schedule = communication_steps(start_time, stop_time, step_size, initial_step, growth, breakpoints)
+        schedule = communication_schedule(start_time, stop_time, step_size, initial_step, growth, breakpoints)
         if not self._instantiated:
             self.instantiate()
         self._prepare_exchange()
@@ -278,7 +282,7 @@ class Master:
         recorder = Recorder(self.units, record, writer)
         recorder.sample(start_time)
         output_times = _output_times(start_time, stop_time, output_interval, breakpoints, fine_output)
-        self._step(schedule, inputs, recorder, recording_steps(schedule, output_times, step_size), progress)
+        self._step(schedule, inputs, recorder, _recording_steps(schedule.ends, output_times, step_size), progress)
         self.terminate()
         return recorder.result()
 
@@ -287,12 +291,12 @@ class Master:
         before and the recorder sampled after the doStep (before the exchange)."""
         calls = JacobiCalls(list(self.units.values()), self._transfers(), compiled=self.compiled_loop)
         do_step, exchange = calls.do_step, calls.exchange
-        calls.take_inputs(inputs, np.array([entry[0] for entry in schedule], dtype=float),
-                          np.array([entry[1] for entry in schedule], dtype=float))
+        times, sizes, ends = schedule
+        calls.take_inputs(inputs, times, sizes)
         first = 0
         for event in sorted(recorded):
             calls.steps(first, event)  # the hot loop: the inputs that change, Jacobi steps, nothing else
-            time, step, end = schedule[event]
+            time, step, end = float(times[event]), float(sizes[event]), float(ends[event])
             inputs.apply(event)
             do_step(time, step)
             # Record before anything is set: an output read after an input was set would reflect
@@ -314,10 +318,11 @@ class Input:
     ----------
     external : mapping of str to (FmuInstance, accessor)
         Each input's FMU and its one-variable accessor (the master's external inputs).
-    schedule : list of (t, h, t + h)
+    schedule : Schedule or sequence of (t, h, t + h)
         The communication steps.
     commands : callable
-        ``commands(times) -> {input_name: values}``, called once with every communication point.
+        ``commands(times) -> {input_name: values}``, called once with every communication point (an
+        array of its own).
     commands_at : {"start", "end"}
         Whether step k holds the commands at its start or at its end (:meth:`Master.simulate`).
 
@@ -330,7 +335,9 @@ class Input:
     """
 
     def __init__(self, external, schedule, commands, commands_at="start"):
-        points = np.array([entry[2 if commands_at == "end" else 0] for entry in schedule])
+        schedule = _as_schedule(schedule)
+        # a copy: the commands may keep or change what they are given, never a shared schedule
+        points = np.array(schedule.ends if commands_at == "end" else schedule.times)
         table = {name: np.broadcast_to(np.asarray(values, dtype=float), points.shape)
                  for name, values in commands(points).items()}
         for name, values in table.items():
@@ -440,10 +447,54 @@ def recording_steps(schedule, output_times, step_size):
     >>> sorted(recording_steps(communication_steps(0.0, 0.004, 0.001), [0.0, 0.002, 0.004], 0.001))
     [1, 3]
     """
-    ends = np.array([end for _, _, end in schedule])
+    return _recording_steps(_as_schedule(schedule).ends, output_times, step_size)
+
+
+def _recording_steps(ends, output_times, step_size):
+    """:func:`recording_steps` from the steps' end times."""
     tolerance = 1e-9 * step_size
     steps = set(np.searchsorted(ends, np.asarray(output_times[1:]) - tolerance, side="left").tolist())
-    return {k for k in steps if k < len(schedule)} | {len(schedule) - 1}
+    return {k for k in steps if k < len(ends)} | {len(ends) - 1}
+
+
+class Schedule(NamedTuple):
+    """The communication steps of a run: step k goes from ``times[k]`` by ``sizes[k]`` to ``ends[k]``
+    (float64 arrays, read-only: :func:`communication_schedule` shares them between runs)."""
+
+    times: np.ndarray
+    sizes: np.ndarray
+    ends: np.ndarray
+
+
+def communication_schedule(start, stop, step, initial_step=None, growth=2.0, breakpoints=()):
+    """The steps of :func:`communication_steps` as a :class:`Schedule`, computed once per process for
+    each set of arguments (every run of a study with the same stop time, step and breakpoints uses the
+    same; its arrays cannot be written).
+
+    Examples
+    --------
+    >>> schedule = communication_schedule(0.0, 0.004, 0.001, 0.00025)
+    >>> [round(h, 6) for h in schedule.sizes.tolist()], schedule.sizes.flags.writeable
+    ([0.00025, 0.0005, 0.00025, 0.001, 0.001, 0.001], False)
+    """
+    initial_step = None if initial_step is None else float(initial_step)
+    return _cached_schedule(float(start), float(stop), float(step), initial_step, float(growth),
+                            tuple(float(point) for point in breakpoints))
+
+
+@functools.lru_cache(maxsize=16)
+def _cached_schedule(start, stop, step, initial_step, growth, breakpoints):
+    return _as_schedule(_communication_points(start, stop, step, initial_step, growth, breakpoints))
+
+
+def _as_schedule(steps):
+    """A read-only :class:`Schedule` of a sequence of (t, h, t + h) (a Schedule as it is)."""
+    if isinstance(steps, Schedule):
+        return steps
+    columns = np.ascontiguousarray(np.array(steps, dtype=np.float64).reshape(-1, 3).T)
+    # over an immutable buffer: no view of it can be made writeable again
+    frozen = np.frombuffer(columns.tobytes(), dtype=np.float64).reshape(columns.shape)
+    return Schedule(*frozen)
 
 
 def communication_steps(start, stop, step, initial_step=None, growth=2.0, breakpoints=()):
@@ -451,7 +502,8 @@ def communication_steps(start, stop, step, initial_step=None, growth=2.0, breakp
 
     Fixed steps ``step`` on the grid ``start + k step``; with ``initial_step``, the steps after
     ``start`` and after each breakpoint grow geometrically from ``initial_step`` up to ``step`` and a
-    filler step returns to the grid (so that recorded times stay on it).
+    filler step returns to the grid (so that recorded times stay on it). A new list from the schedule
+    :func:`communication_schedule` keeps.
 
     Examples
     --------
@@ -460,6 +512,12 @@ def communication_steps(start, stop, step, initial_step=None, growth=2.0, breakp
     >>> [round(h, 6) for _, h, _ in communication_steps(0.0, 0.004, 0.001, 0.0001)]
     [0.0001, 0.0002, 0.0004, 0.0008, 0.0005, 0.001, 0.001]
     """
+    schedule = communication_schedule(start, stop, step, initial_step, growth, breakpoints)
+    return list(zip(schedule.times.tolist(), schedule.sizes.tolist(), schedule.ends.tolist()))
+
+
+def _communication_points(start, stop, step, initial_step, growth, breakpoints):
+    """:func:`communication_steps`, computed."""
     total = int(round((stop - start) / step))
     if initial_step is None:  # fixed steps on the grid (the breakpoints only checked)
         for point in breakpoints:
