@@ -16,6 +16,7 @@ import ctypes
 import math
 from pathlib import Path
 
+import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference
@@ -378,13 +379,16 @@ class JacobiCalls:
         do_steps = (DoStepCall * len(self._do_steps))(*[DoStepCall(address(f), arguments[0].value)
                                                         for f, arguments, _ in self._do_steps])
         gets, sets = real_call(GetRealCall, self._gets), real_call(SetRealCall, self._sets)
-        self._completed, self._status = ctypes.c_size_t(0), ctypes.c_int(0)
+        self._completed, self._status, self._recorded = ctypes.c_size_t(0), ctypes.c_int(0), ctypes.c_size_t(0)
+        no_recording = [ctypes.c_void_p(0), (GetRealCall * 1)(), ctypes.c_size_t(0), ctypes.c_void_p(0),
+                        ctypes.c_size_t(0)]
         # every argument built once: the block's first step and count are changed in place, the
-        # schedule and the inputs set by take_inputs
+        # schedule and the inputs set by take_inputs, what is recorded by take_recorder
         return function, [ctypes.c_size_t(0), ctypes.c_size_t(0), ctypes.c_void_p(0), ctypes.c_void_p(0),
                           (InputCall * 1)(), ctypes.c_size_t(0), do_steps, ctypes.c_size_t(len(do_steps)), gets,
                           ctypes.c_size_t(len(gets)), (Copy * len(copies))(*copies), ctypes.c_size_t(len(copies)),
-                          sets, ctypes.c_size_t(len(sets)), ctypes.byref(self._completed), ctypes.byref(self._status)]
+                          sets, ctypes.c_size_t(len(sets)), *no_recording, ctypes.byref(self._recorded),
+                          ctypes.byref(self._completed), ctypes.byref(self._status)]
 
     def take_inputs(self, inputs, times, sizes):
         """The run's external inputs (:class:`cosim.fmi.master.Input`), set in :meth:`steps` before each
@@ -402,6 +406,59 @@ class JacobiCalls:
         arguments[2], arguments[3] = ctypes.c_void_p(times.ctypes.data), ctypes.c_void_p(sizes.ctypes.data)
         arguments[4], arguments[5] = (InputCall * max(1, len(entries)))(*entries), ctypes.c_size_t(len(entries))
 
+    def take_recorder(self, readers, recorded, capacity=64):
+        """Record in the compiled loop too (:meth:`recorded_steps`): after the doStep of each step k with
+        ``recorded[k]`` (a contiguous uint8 array, one per step of the schedule), the reads of ``readers``
+        (:class:`RawReader`, in this order) into a row of a buffer of ``capacity`` rows.
+
+        Returns
+        -------
+        bool
+            False (nothing taken) where the loop is not compiled: then record in Python.
+        """
+        if self._loop is None:
+            return False
+        reads = [GetRealCall(ctypes.cast(reader._function, ctypes.c_void_p).value, reader._arguments[0].value,
+                             ctypes.addressof(reader._arguments[1]), reader._arguments[2].value, None)
+                 for reader in readers]
+        self._readers = list(readers)
+        self._rows = np.empty((capacity, sum(reader._arguments[2].value for reader in readers)))
+        self._recorded_steps = recorded  # kept alive as long as C reads it
+        self._recording = [ctypes.c_void_p(recorded.ctypes.data), (GetRealCall * max(1, len(reads)))(*reads),
+                           ctypes.c_size_t(len(reads)), ctypes.c_void_p(self._rows.ctypes.data),
+                           ctypes.c_size_t(capacity)]
+        return True
+
+    def recorded_steps(self, first, stop, take_rows, diverged):
+        """Steps ``first .. stop - 1`` in C as :meth:`steps` makes them, and after the doStep of each
+        recorded step (:meth:`take_recorder`) its row, until the buffer is full.
+
+        ``take_rows(rows)`` gets the block's rows (a view of the buffer, valid until the next call: one
+        row per recorded step, the readers' values one after the other) before anything is raised; a
+        recorded value that is not finite stops the block at its step k, before the exchange, and
+        ``diverged(k)`` is called (it raises). A failed FMI call raises as in :meth:`steps`.
+
+        Returns
+        -------
+        int
+            The first step not made.
+        """
+        function, arguments = self._loop
+        arguments[0].value, arguments[1].value = first, stop - first
+        failed = function(*arguments[:14], *self._recording, *arguments[19:])
+        take_rows(self._rows[:self._recorded.value])
+        k = first + self._completed.value
+        if failed < 0:
+            return k
+        calls = len(self._do_steps) + len(self._gets) + len(self._sets) + len(self._input_units)
+        if failed == calls + len(self._readers):
+            diverged(k)
+        elif failed >= calls:
+            reader = self._readers[failed - calls]
+            reader._unit._fail("fmi2GetReal", self._status.value, f"({', '.join(reader._names)})")
+        self._raise_failure(failed, k)
+        return k  # not reached: every failure raises
+
     def steps(self, first, stop):
         """Steps ``first .. stop - 1`` of the schedule given to :meth:`take_inputs`: at each, the
         external inputs that change there, :meth:`do_step`, then :meth:`exchange` -- in C where
@@ -416,9 +473,12 @@ class JacobiCalls:
         function, arguments = self._loop
         arguments[0].value, arguments[1].value = first, stop - first
         failed = function(*arguments)
-        if failed < 0:
-            return
-        k = first + self._completed.value
+        if failed >= 0:
+            self._raise_failure(failed, first + self._completed.value)
+
+    def _raise_failure(self, failed, k):
+        """Raise for the compiled loop's failed call number ``failed`` (a do-step, get, set or external
+        input) at step ``k``, as the Python loop does."""
         if failed < len(self._do_steps):
             self._do_steps[failed][2]._fail("fmi2DoStep", self._status.value,
                                             f"(t = {float(self._times[k]):.6g} s, h = {float(self._sizes[k]):.3g} s)")

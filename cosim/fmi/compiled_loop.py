@@ -1,11 +1,11 @@
 """The master's hot loop compiled for this machine (``c/jacobi_steps.c``), where a C compiler is.
 
 :class:`cosim.fmi.adapter.JacobiCalls` steps a block of Jacobi communication steps either in Python
-(ctypes: some 1 us per FMI call) or, through :func:`jacobi_steps_function`, in C: the same FMI
-calls, with the same arguments and in the same order, so the results are the same to the last bit
-(``tests/cosim/fmi/test_compiled_loop.py``). The library is built once per machine with the system
-C compiler or Zig's (:mod:`cosim.fmi.native_fmu`), into :func:`cache_folder`, and found there again
-by the SHA-256 of its source and compiler command. Where it cannot be built (no compiler, a cache
+(ctypes: some 1 us per FMI call) or, through :func:`jacobi_steps_function`, in C (the recorded
+samples' reads too): the same FMI calls, with the same arguments and in the same order, so the
+results are the same to the last bit (``tests/cosim/fmi/test_compiled_loop.py``). The library is
+built once per machine with the system C compiler or Zig's (:mod:`cosim.fmi.native_fmu`), into
+:func:`cache_folder`, and found there again by the SHA-256 of its source and compiler command. Where it cannot be built (no compiler, a cache
 folder that cannot be written), the Python loop runs: slower, the same numbers.
 """
 import ctypes
@@ -97,8 +97,9 @@ def jacobi_steps_function():
     -------
     ctypes function or None
         ``jacobi_steps(first, count, times, steps, inputs, n_in, do_steps, n_do, gets, n_get, copies, n_copy,
-        sets, n_set, completed, status) -> long``: -1 when every step is done, else the number of the failed call
-        (see ``c/jacobi_steps.c``); every argument a ctypes object of its C type (no argtypes).
+        sets, n_set, record, reads, n_read, rows, capacity, recorded, completed, status) -> long``: -1 when
+        the block is done, else the number of the failed call or of a recorded value that is not finite (see
+        ``c/jacobi_steps.c``); every argument a ctypes object of its C type (no argtypes).
     """
     try:
         library = ctypes.CDLL(str(_built_library()))

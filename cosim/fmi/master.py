@@ -48,9 +48,9 @@ class Master:
         Instantiate the FMUs with logging on; each FMU's messages are kept (:attr:`messages`) and
         give the reason when a call fails.
     compiled_loop : bool
-        Make the Jacobi steps between two recorded samples in the compiled loop of
+        Make the Jacobi steps and the recorded samples' reads in the compiled loop of
         :mod:`cosim.fmi.compiled_loop` where it can be built (the same FMI calls in the same order:
-        the same results); False: always in Python.
+        the same results, the same rows written); False: always in Python.
 
     Examples
     --------
@@ -293,8 +293,14 @@ class Master:
         do_step, exchange = calls.do_step, calls.exchange
         times, sizes, ends = schedule
         calls.take_inputs(inputs, times, sizes)
+        events = sorted(recorded)
+        marks = np.zeros(len(times), dtype=np.uint8)
+        marks[events] = 1
+        if calls.take_recorder(recorder.readers, marks):
+            self._record_compiled(calls, ends, events, recorder, progress)
+            return
         first = 0
-        for event in sorted(recorded):
+        for event in events:
             calls.steps(first, event)  # the hot loop: the inputs that change, Jacobi steps, nothing else
             time, step, end = float(times[event]), float(sizes[event]), float(ends[event])
             inputs.apply(event)
@@ -308,6 +314,22 @@ class Master:
             # Jacobi: every output is read before any input is set (no get after a set).
             exchange()
             first = event + 1
+
+    @staticmethod
+    def _record_compiled(calls, ends, events, recorder, progress):
+        """The whole schedule in the compiled loop, the recorded variables read there too (the same calls
+        in the same order as the Python loop of :meth:`_step`), the rows handed to the recorder a block at
+        a time."""
+        done = 0
+
+        def take_rows(rows):
+            nonlocal done
+            recorder.take(ends[events[done:done + len(rows)]].tolist(), rows, progress)
+            done += len(rows)
+
+        first = 0
+        while first < len(ends):
+            first = calls.recorded_steps(first, len(ends), take_rows, lambda k: recorder.diverged(float(ends[k])))
 
 
 class Input:
@@ -350,12 +372,13 @@ class Input:
             unit, accessor = external[name]
             groups.setdefault(unit.name, (unit, [], []))
             groups[unit.name][1].append(accessor.names[0])
-            groups[unit.name][2].append(columns.tolist())
+            groups[unit.name][2].append(columns)
         self._changed = {}
         #: Per FMU: (unit, accessor, table of shape (steps, inputs), changes: uint8 per step).
         self.groups = []
         for unit, names, columns in groups.values():
             values = np.array(columns)
+            columns = values.tolist()  # what apply reads: plain floats
             # step k sets the inputs if they differ from what step k - 1 set (step 0 always: it follows
             # the initial values set in initialisation mode, which may differ)
             changes = np.ones(values.shape[1], dtype=bool)
@@ -405,6 +428,17 @@ class Recorder:
         self._names = field_names(record)
         self._writer = writer
         self._rows = []
+        # where each recorded variable is in a row of the readers' values one after the other
+        offsets = np.cumsum([0] + [len(pairs) for _, pairs in self._readers])
+        self._columns = np.empty(self._size, dtype=np.intp)
+        for offset, (_, pairs) in zip(offsets.tolist(), self._readers):
+            for k, index in pairs:
+                self._columns[index] = offset + k
+
+    @property
+    def readers(self):
+        """The :class:`~cosim.fmi.adapter.RawReader` of each FMU, in the order a row reads them."""
+        return [read for read, _ in self._readers]
 
     @property
     def count(self):
@@ -425,12 +459,34 @@ class Recorder:
             for k, index in pairs:
                 row[index] = values[k]
         if not all(map(math.isfinite, row)):
-            raise CoSimulationError(f"a recorded variable is not finite at t = {time:.6g} s: the loop diverged")
+            self.diverged(time)
         row = (time, *row)
         self._rows.append(row)
         if self._writer is not None:
             self._writer(row)
         return row
+
+    def take(self, times, rows, progress=None):
+        """Keep rows read elsewhere (the compiled loop): ``rows[i]`` the readers' values one after the
+        other (:attr:`readers`), for ``times[i]``; each passed to ``writer`` and, every 50 rows,
+        ``progress(time)`` called, as :meth:`sample` and :meth:`Master.simulate` do."""
+        for time, values in zip(times, rows[:, self._columns].tolist()):
+            row = (time, *values)
+            self._rows.append(row)
+            if self._writer is not None:
+                self._writer(row)
+            if progress is not None and len(self._rows) % 50 == 0:
+                progress(time)
+
+    @staticmethod
+    def diverged(time):
+        """Raise that a recorded variable is not finite at ``time``.
+
+        Raises
+        ------
+        CoSimulationError
+        """
+        raise CoSimulationError(f"a recorded variable is not finite at t = {time:.6g} s: the loop diverged")
 
     def result(self):
         """The rows as a structured array: ``time`` and one field per recorded variable."""

@@ -35,12 +35,21 @@ def native_loop(tmp_path_factory):
     return closed_loop_description(plant, controller, THETA0, **policy.options), policy
 
 
-def _run(system, compiled, stop, step, output_interval, commands, record, **options):
+def _run(system, compiled, stop, step, output_interval, commands, record, written=None, progressed=None,
+         **options):
+    """The run's result; what it wrote and the times it reported, appended to ``written``, ``progressed``."""
     master = Master(system, compiled_loop=compiled)
     try:
-        return master.simulate(stop, step, output_interval, commands, record, **options)
+        return master.simulate(stop, step, output_interval, commands, record,
+                               writer=None if written is None else written.append,
+                               progress=None if progressed is None else progressed.append, **options)
     finally:
         master.free()
+
+
+def _assert_same_rows(first, second):
+    assert len(first) == len(second) > 0
+    np.testing.assert_array_equal(np.array(first), np.array(second))
 
 
 def _ramp_then_step(times):
@@ -51,14 +60,22 @@ def _ramp_then_step(times):
 
 
 def test_the_native_loop_gives_the_same_bits_compiled_and_in_python(native_loop):
+    """Also the rows written as they come and the progress reported: the compiled loop records in
+    blocks (every step for 20 ms after the start and the step at 1 s: blocks full of recorded steps)."""
     system, policy = native_loop
-    options = dict(initial_step=1e-5, breakpoints=(1.0,), commands_at="end")  # a refined start: uneven steps
+    options = dict(initial_step=1e-5, breakpoints=(1.0,), commands_at="end",  # a refined start: uneven steps
+                   fine_output=(policy.comm_step, 0.02))
+    written, progressed = {}, {}
     python, compiled = (_run(system, flag, 2.0, policy.comm_step, 8 * policy.comm_step, _ramp_then_step, RECORDED,
-                             **options) for flag in (False, True))
+                             written.setdefault(flag, []), progressed.setdefault(flag, []), **options)
+                        for flag in (False, True))
     assert python.dtype == compiled.dtype and len(python) == len(compiled) > 400
     for name in python.dtype.names:
         np.testing.assert_array_equal(compiled[name], python[name], err_msg=name)
     assert math.degrees(compiled["theta1"][-1] - THETA0[0]) > 10.0  # it moved: a real response (20 deg asked)
+    _assert_same_rows(written[True], written[False])
+    assert written[True] == [tuple(row) for row in compiled.tolist()]
+    assert progressed[True] == progressed[False] and len(progressed[True]) == len(compiled) // 50
 
 
 def test_pythonfmu_units_give_the_same_bits_compiled_and_in_python(tmp_path):
@@ -79,13 +96,32 @@ def test_a_failing_call_stops_the_compiled_loop_with_the_fmus_reason(native_loop
         big = np.where(times > 0.05, 1e300, 0.0)
         return {"v1": THETA0[0] + big, "v2": THETA0[1] + big}
 
-    errors = []
+    errors, written = [], {}
     for flag in (False, True):
         with pytest.raises(CoSimulationError) as caught:
-            _run(system, flag, 0.2, policy.comm_step, 8 * policy.comm_step, runaway, RECORDED)
+            _run(system, flag, 0.2, policy.comm_step, 8 * policy.comm_step, runaway, RECORDED,
+                 written.setdefault(flag, []))
         errors.append(str(caught.value))
     assert errors[0] == errors[1]
     assert "plant: fmi2DoStep(t = 0.051 s" in errors[1] and "not finite" in errors[1]
+    _assert_same_rows(written[True], written[False])  # the rows before the failure were written
+    assert 0.051 - 8 * policy.comm_step < written[True][-1][0] < 0.051  # the last sample before it
+
+
+def test_a_recorded_value_that_is_not_finite_stops_both_loops_alike(tiny_fmus):
+    """The tiny loop with a command of 1e308: u and then y overflow to inf with every call returning
+    fmi2OK; both loops stop at the first recorded sample that is not finite, with the same message, after
+    writing the same rows."""
+    system = tiny_system(tiny_fmus)
+    errors, written = [], {}
+    for flag in (False, True):
+        with pytest.raises(CoSimulationError, match="not finite") as caught:
+            _run(system, flag, STOP, H, H, lambda t: {"v": np.where(np.asarray(t) > 0.1, 1e308, V)}, RECORD,
+                 written.setdefault(flag, []))
+        errors.append(str(caught.value))
+    assert errors[0] == errors[1] and "the loop diverged" in errors[0]
+    _assert_same_rows(written[True], written[False])
+    assert 0.1 <= written[True][-1][0] < 0.2
 
 
 def test_without_a_compiler_the_python_loop_runs(tmp_path):
