@@ -1,6 +1,11 @@
 """Throughput of ``armcosim sweep``: cases per minute with 1 and 2 Dask workers on this machine
 (goal: 2 workers at least 1.8 times one). Each case is a Table V.8 row: the linear and the nonlinear
-co-simulation, 15 s each, on the native units (``--units python``: the pythonfmu units). The local
+co-simulation, 15 s each, on the native units (``--units python``: the pythonfmu units). The grid is
+theta10 = 0 and 90 deg x theta20 = -150..150 deg by 30 x steps of 10, 30 and 20 deg: 66 cases, 22 designs
+(``--cases N``: its first N; the first 12 are the grid of this benchmark's first versions). A native
+case takes some 50 ms now, so that a sweep of 12 lasts about half a second on one worker, of which
+the start of the sweep on a running cluster (its client, the first tasks) is a tenth: 66 cases
+measure the rate at which a sweep does its cases rather than its start. The local
 cluster is the one ``armcosim sweep`` starts (``cosim.thesis.cluster.local_cluster``: its Dask settings
 included); it is started and the FMUs are built before the clock runs -- with the native units also the
 controller of each design of the grid, unless ``--cold`` (then the first sweep builds them, in its time).
@@ -21,7 +26,7 @@ walls is the speed-up a perfect scheduler would get in that minute, and the swee
 given as a share of it. On Linux each sweep's line also gives the share of the machine's CPU time
 the host took from this guest meanwhile ("steal", /proc/stat).
 
-Run: python benchmarks/bench_sweep.py [--cases 12] [--workers 1,2] [--repeat 6] [--units native|python] [--cold]
+Run: python benchmarks/bench_sweep.py [--cases 66] [--workers 1,2] [--repeat 6] [--units native|python] [--cold]
 """
 import argparse
 import multiprocessing
@@ -54,7 +59,7 @@ def throughput(cases, fmu_dir, workers, folder, units):
     with local_cluster(workers) as cluster:
         before = cpu_times()
         started = time.perf_counter()
-        run_sweep(cases, folder, fmu_dir, swept={"theta2", "step1"}, scheduler=cluster.scheduler_address,
+        run_sweep(cases, folder, fmu_dir, swept={"theta1", "theta2", "step1"}, scheduler=cluster.scheduler_address,
                   progress=False, units=units)
         rate = len(cases) / (time.perf_counter() - started) * 60.0
         after = cpu_times()
@@ -96,7 +101,8 @@ def without_dask(cases, fmu_dir, units, processes):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--cases", type=int, default=12, help="cases in the grid (a multiple of 2 and 3 is fair)")
+    parser.add_argument("--cases", type=int, default=66, help="cases of the grid, from its start (at most 66; a "
+                        "multiple of 2 and 3 is fair)")
     parser.add_argument("--workers", default="1,2")
     parser.add_argument("--units", default="native", choices=("native", "python"))
     parser.add_argument("--cold", action="store_true", help="native units: the designs' controllers built in the clock")
@@ -111,8 +117,11 @@ def main():
         raise SystemExit("--cold: the first sweep builds the designs, the others find them; use --repeat 1")
     counts = [int(w) for w in arguments.workers.split(",")]
     theta2 = tuple(float(a) for a in range(-150, 180, 30))
-    # 22 cases with steps of 10 and 30 deg, then (for --cases above 22) steps of 20 deg
-    grid = sweep_cases(theta2=theta2, step1=(10.0, 30.0)) + sweep_cases(theta2=theta2, step1=(20.0,))
+    # at theta10 = 0, then 90 deg: 22 cases with steps of 10 and 30 deg, then 11 with steps of 20 deg
+    grid = [case for theta1 in (0.0, 90.0) for steps in ((10.0, 30.0), (20.0,))
+            for case in sweep_cases(theta1=(theta1,), theta2=theta2, step1=steps)]
+    if not 1 <= arguments.cases <= len(grid):
+        raise SystemExit(f"--cases must be a whole number in [1, {len(grid)}]; got {arguments.cases}")
     grid = grid[: arguments.cases]
     with tempfile.TemporaryDirectory() as directory:
         fmus = build_fmus(Path(directory) / "fmus")
