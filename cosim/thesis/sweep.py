@@ -79,15 +79,15 @@ SETTLE_LIMIT_DEG = 1.0
 RESULT_VERSION = 2
 _CASE_FORMAT = "armcosim-sweep-case"
 #: The most cases one sweep takes (counted from the value lists before any case is built): 100000
-#: cases of 15 s take about 4 hours on two workers (ESTIMATED_WALL_PER_SECOND).
+#: cases of 15 s take about an hour on two workers (ESTIMATED_WALL_PER_SECOND).
 MAX_CASES = 100_000
 #: The smallest communication step a sweep takes [s] (the master's refined start begins at 1e-5 s;
 #: 15 s at 1e-6 s are already 15 million steps per run).
 MIN_COMM_STEP = 1e-6
 #: Wall time per simulated second of one case (its linear and nonlinear run) on one worker [s], on the
-#: native units: ``python benchmarks/bench_sweep.py`` measured 221-225 cases of 15 s per minute and worker
-#: (median and best of 3; 22.5 on the pythonfmu units).
-ESTIMATED_WALL_PER_SECOND = 60.0 / 220.0 / 15.0
+#: native units: ``python benchmarks/bench_sweep.py`` measured 800-870 cases of 15 s per minute and worker
+#: (median and best of 4; 22.5 on the pythonfmu units).
+ESTIMATED_WALL_PER_SECOND = 60.0 / 800.0 / 15.0
 #: The FMUs a case runs, by its controller.
 _CASE_FMUS = {"continuous": ("PlanarArm", "PlanarArmLinear", "PolePlacementController"),
               "digital": ("PlanarArm", "PlanarArmLinear", "DigitalPolePlacementController")}
