@@ -13,8 +13,10 @@ extracted afresh) -- and :func:`release` hands it back. A shared extraction keep
 reference of its own to the loaded library (:attr:`Extraction.library`, a never instantiated
 :class:`fmpy.fmi2.FMU2Slave`), for as long as the process runs: every instance loads the library again
 (dlopen and LoadLibrary count references, so freeing one instance unloads nothing under another) and
-frees its own reference. Folders of idle extractions of files that changed or vanished, and the oldest
-idle ones beyond :data:`IDLE_LIMIT`, are removed; all at process exit. An extraction one of whose
+frees its own reference. (A pythonfmu export library stays loaded until the process ends whatever
+is freed: :mod:`cosim.fmi.pythonfmu_exit` releases its Python state at exit.) Folders of idle
+extractions of files that changed or vanished, and the oldest idle ones beyond :data:`IDLE_LIMIT`, are
+removed; all at process exit. An extraction one of whose
 instances returned fmi2Fatal is retired: its instances end as they are, new ones get a new extraction
 and a newly loaded copy of the library (FMI 2.0: after fmi2Fatal the model's computations are corrupted).
 """
@@ -28,6 +30,7 @@ from pathlib import Path
 from fmpy import extract
 from fmpy.fmi2 import FMU2Slave
 
+from . import pythonfmu_exit
 from .identity import file_version
 
 __all__ = ["Extraction", "acquire", "release", "shared_extractions", "IDLE_LIMIT"]
@@ -152,6 +155,9 @@ def _changed(extraction):
 
 
 _REGISTRY = _Registry()
+# pythonfmu libraries stay loaded until the process ends (cosim.fmi.pythonfmu_exit): their Python state
+# released when the interpreter exits, after every other handler registered later (this one included)
+pythonfmu_exit.release_at_exit()
 atexit.register(_REGISTRY.remove_all)
 
 
