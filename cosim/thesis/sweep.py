@@ -561,18 +561,19 @@ def _sweep_rows(cases, fmu_dir, stop_time, units):
     return results
 
 
-#: The most cases of one design a task runs: a worker computes a design and reads its controller's
-#: model description once for them (about 20 ms a design, a tenth of a native case).
-CASES_PER_TASK = 4
+#: The most cases a task runs on the native units (some 0.5 s of work): each task costs the process
+#: that runs the sweep ~4-6 ms of Dask's CPU (its scheduler, the nannies, the client), which two workers
+#: on two cores take from the cases.
+CASES_PER_TASK = 8
 
 
 def _tasks(cases, units, threads):
     """The cases in tasks, in the order they should start. On the native units the cases of one
-    design (the same equilibrium, poles, controller and sample period, or else the same
-    stepper and design order) go together, up to CASES_PER_TASK a task: a design is then made on one
-    worker instead of on every worker that runs one of its cases. The last ``2 * threads`` cases run
-    one a task, so that no worker waits long for another at the end. Which cases share a task changes
-    only the time, not a result."""
+    design (the same equilibrium, poles, controller and sample period, or else the same stepper and
+    design order) go together, whole designs a task while they fit in CASES_PER_TASK: a worker then
+    computes a design and reads its controller's model description (~20 ms) once for all of its
+    cases. The last ``2 * threads`` cases run one a task, so that no worker waits long for another at
+    the end. Which cases share a task changes only the time, not a result."""
     if units != "native" or len(cases) <= 2 * threads:
         return [[case] for case in cases]
     groups = {}
@@ -580,16 +581,22 @@ def _tasks(cases, units, threads):
         design = (case.theta1, case.theta2, case.poles, case.controller, case.sample_period, case.tau_max,
                   case.design_order)
         groups.setdefault(design, []).append(case)
-    ordered = [(design, case) for design, group in groups.items() for case in group]
+    ordered = [case for group in groups.values() for case in group]
     alone = 2 * max(threads, 1)
-    tasks, last = [], None
-    for design, case in ordered[:-alone]:
-        if design == last and len(tasks[-1]) < CASES_PER_TASK:
-            tasks[-1].append(case)
-        else:
-            tasks.append([case])
-        last = design
-    return tasks + [[case] for _, case in ordered[-alone:]]
+    grouped = len(ordered) - alone  # the cases before the last 2 * threads
+    tasks, position = [], 0
+    for group in groups.values():
+        group = group[: max(0, grouped - position)]
+        position += len(group)
+        if tasks and len(tasks[-1]) + len(group) > CASES_PER_TASK:
+            tasks.append([])  # a design that does not fit starts a task of its own
+        while group:
+            if not tasks or len(tasks[-1]) == CASES_PER_TASK:
+                tasks.append([])
+            room = CASES_PER_TASK - len(tasks[-1])
+            tasks[-1].extend(group[:room])
+            group = group[room:]
+    return tasks + [[case] for case in ordered[grouped:]]
 
 
 def _inputs(case, stop_time, fmus):

@@ -298,15 +298,23 @@ def test_a_broken_fmu_is_refused_before_any_case_runs(fmu_paths, tmp_path):
         run_sweep(sweep_cases(), tmp_path / "out", fmu_dir, progress=False)
 
 
-def test_tasks_hold_each_case_once_a_design_together_and_end_one_case_a_task():
-    """The native cases of one design (here: one theta20) share tasks of at most CASES_PER_TASK; the
-    last 2 x threads cases run alone; every case once. On the pythonfmu units every case alone."""
-    cases = sweep_cases(theta2=(0.0, 30.0, 60.0), step1=(5.0, 10.0, 20.0, 30.0, 40.0))
+@pytest.mark.parametrize("steps", [5, 11])
+def test_tasks_hold_each_case_once_a_design_together_and_end_one_case_a_task(steps):
+    """The native cases of one design (here: one theta20) run in one task (in ceil(n / CASES_PER_TASK)
+    if it has more), designs together while they fit in CASES_PER_TASK; the last 2 x threads cases run
+    alone; every case once, in design order. On the pythonfmu units every case alone."""
+    cases = sweep_cases(theta2=(0.0, 30.0, 60.0, 90.0), step1=tuple(5.0 * (k + 1) for k in range(steps)))
     tasks = _tasks(cases, "native", threads=2)
-    assert sorted(c.key() for task in tasks for c in task) == sorted(c.key() for c in cases)
+    assert [c.key() for task in tasks for c in task] == [c.key() for c in cases]  # grouped by theta20 already
     assert all(len(task) == 1 for task in tasks[-4:])
-    assert all(len({c.theta2 for c in task}) == 1 and len(task) <= CASES_PER_TASK for task in tasks)
-    assert max(len(task) for task in tasks) == CASES_PER_TASK  # grouped: 5 cases of a design, 4 together
+    assert all(len(task) <= CASES_PER_TASK for task in tasks)
+    head = tasks[:-4]
+    for theta2 in (0.0, 30.0, 60.0, 90.0):
+        count = sum(c.theta2 == theta2 for task in head for c in task)
+        holding = sum(any(c.theta2 == theta2 for c in task) for task in head)
+        assert holding == -(-count // CASES_PER_TASK)
+    if steps == 5:  # designs of 5 cases: one a task (two do not fit in 8); of the last, 1 before the tail
+        assert [len(task) for task in tasks] == [5, 5, 6, 1, 1, 1, 1]
     assert all(len(task) == 1 for task in _tasks(cases, "python", threads=2))
     assert all(len(task) == 1 for task in _tasks(cases[:4], "native", threads=2))  # no more than 2 x threads
 
