@@ -6,16 +6,13 @@ tests/fmu_src/c/guard_deleted.c, preloaded, gives every object the export librar
 of its own and makes them inaccessible when it is deleted, so that any later use crashes at once:
 the outcome no longer depends on chance.
 """
-import shutil
 import signal
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
 
 import pytest
 
-GUARD = Path(__file__).parent / "c" / "guard_deleted.c"
 
 PYTHONFMU_FMUS = ["PlanarArm", "PlanarArmLinear", "PolePlacementController", "DigitalPolePlacementController"]
 
@@ -28,19 +25,6 @@ SIMULATE = textwrap.dedent("""
     if sys.argv[2] == "undo":
         sys.modules["armcosim_pythonfmu_workarounds"].RELEASED_AT_EXIT.clear()
 """)
-
-
-@pytest.fixture(scope="module")
-def guard_library(tmp_path_factory):
-    if not sys.platform.startswith("linux"):
-        pytest.skip("the defect and the preloaded guard are Linux's")
-    compiler = shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        pytest.skip("no C compiler")
-    library = tmp_path_factory.mktemp("guard") / "guard_deleted.so"
-    subprocess.run([compiler, "-shared", "-fPIC", "-O1", "-Wall", "-Werror", "-o", str(library), str(GUARD)],
-                   check=True, capture_output=True, text=True)
-    return library
 
 
 def run_guarded(guard_library, fmu, model, mode):

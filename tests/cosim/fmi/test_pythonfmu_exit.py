@@ -7,7 +7,6 @@ list"). tests/fmu_src/c/guard_deleted.c, preloaded, makes every object the watch
 inaccessible once deleted, so that the late write crashes at once (SIGSEGV) whatever the heap's layout.
 """
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -19,7 +18,6 @@ import pytest
 from cosim.fmi.compiled_loop import jacobi_steps_function
 
 ROOT = Path(__file__).resolve().parents[3]
-GUARD = ROOT / "tests" / "fmu_src" / "c" / "guard_deleted.c"
 
 # the tiny loop through the master, Python loop and (if built) the compiled loop, then the exit
 RUN = textwrap.dedent("""
@@ -49,19 +47,6 @@ RUN = textwrap.dedent("""
     elif mode == "twice":  # released now (the libraries stay loaded), then again at exit: no effect
         print("released", len([path for path in pythonfmu_exit.release_pythonfmu_states() if path in loaded]))
 """)
-
-
-@pytest.fixture(scope="module")
-def guard_library(tmp_path_factory):
-    if not sys.platform.startswith("linux"):
-        pytest.skip("the defect and the preloaded guard are Linux's")
-    compiler = shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        pytest.skip("no C compiler")
-    library = tmp_path_factory.mktemp("guard") / "guard_deleted.so"
-    subprocess.run([compiler, "-shared", "-fPIC", "-O1", "-Wall", "-Werror", "-o", str(library), str(GUARD)],
-                   check=True, capture_output=True, text=True)
-    return library
 
 
 def run_guarded(guard_library, tiny_fmus, mode):
