@@ -148,8 +148,9 @@ def test_bad_numbers_are_refused_in_one_line_before_anything_runs(tmp_path, caps
 
 def test_ctrl_c_stops_a_sweep_without_a_traceback_and_a_rerun_resumes(fmu_paths, tmp_path):
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "cosim", "sweep", "--theta2=0,30,60", "--stop-time", "1", "--workers",
-               "1", "--out", str(out), "--fmu-dir", str(fmu_paths["PlanarArm"].parent)]
+    # 30 cases of 15 s (about 2 s of native work on one worker): still running when the first are stored
+    command = [sys.executable, "-m", "cosim", "sweep", "--theta2=0,30,60", "--step1=2:20:2", "--workers", "1",
+               "--out", str(out), "--fmu-dir", str(fmu_paths["PlanarArm"].parent)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)  # its own process group, as a terminal's job
     deadline = time.monotonic() + 120
@@ -162,12 +163,12 @@ def test_ctrl_c_stops_a_sweep_without_a_traceback_and_a_rerun_resumes(fmu_paths,
     assert stderr.strip().splitlines()[-1] == "armcosim sweep: interrupted; rerun to resume"
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
     done = {path: path.stat().st_mtime_ns for path in out.glob("cases/*.json")}
-    assert 1 <= len(done) < 3
+    assert 1 <= len(done) < 30
     result = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     assert f"({len(done)} stored and reused)" in result.stderr
     assert all(path.stat().st_mtime_ns == stamp for path, stamp in done.items())
-    assert len((out / "sweep.csv").read_text().splitlines()) == 4
+    assert len((out / "sweep.csv").read_text().splitlines()) == 31
 
 
 def test_build_writes_the_native_fmus_for_the_platforms_asked(tmp_path):
