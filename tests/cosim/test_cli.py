@@ -146,29 +146,37 @@ def test_bad_numbers_are_refused_in_one_line_before_anything_runs(tmp_path, caps
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").rglob("*.json"))
 
 
+#: ``armcosim`` as a terminal starts it: SIGINT handled (this process may have it ignored, and a
+#: child inherits an ignored signal).
+AS_FROM_A_TERMINAL = ("import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+                      "sys.argv[0] = 'armcosim'; runpy.run_module('cosim', run_name='__main__')")
+
+
 def test_ctrl_c_stops_a_sweep_without_a_traceback_and_a_rerun_resumes(fmu_paths, tmp_path):
     out = tmp_path / "out"
-    # 30 cases of 15 s (about 2 s of native work on one worker): still running when the first are stored
-    command = [sys.executable, "-m", "cosim", "sweep", "--theta2=0,30,60", "--step1=2:20:2", "--workers", "1",
-               "--out", str(out), "--fmu-dir", str(fmu_paths["PlanarArm"].parent)]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    # 60 cases of 15 s (some 3 s of native work on one worker): still running when the first are stored
+    arguments = ["sweep", "--theta2=0,30,60", "--step1=1:20:1", "--workers", "1", "--out", str(out), "--fmu-dir",
+                 str(fmu_paths["PlanarArm"].parent)]
+    process = subprocess.Popen([sys.executable, "-c", AS_FROM_A_TERMINAL, *arguments], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True,
                                start_new_session=True)  # its own process group, as a terminal's job
     deadline = time.monotonic() + 120
     while not list(out.glob("cases/*.json")):
         assert time.monotonic() < deadline and process.poll() is None, process.communicate()
         time.sleep(0.1)
+    stored = len(list(out.glob("cases/*.json")))
     os.killpg(process.pid, signal.SIGINT)  # Ctrl-C: the whole group, the Dask workers included
     _, stderr = process.communicate(timeout=120)
-    assert process.returncode == 130
+    assert process.returncode == 130, (f"{stored} cases stored at the interrupt", stderr)
     assert stderr.strip().splitlines()[-1] == "armcosim sweep: interrupted; rerun to resume"
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
     done = {path: path.stat().st_mtime_ns for path in out.glob("cases/*.json")}
-    assert 1 <= len(done) < 30
-    result = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert 1 <= len(done) < 60
+    result = subprocess.run([sys.executable, "-m", "cosim", *arguments], capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     assert f"({len(done)} stored and reused)" in result.stderr
     assert all(path.stat().st_mtime_ns == stamp for path, stamp in done.items())
-    assert len((out / "sweep.csv").read_text().splitlines()) == 31
+    assert len((out / "sweep.csv").read_text().splitlines()) == 61
 
 
 def test_build_writes_the_native_fmus_for_the_platforms_asked(tmp_path):
