@@ -310,6 +310,11 @@ class RawReader:
         return self.values
 
 
+#: Where the recording's five arguments (record, reads, n_read, rows, capacity) are in the compiled
+#: loop's argument list (``c/jacobi_steps.c``): :meth:`JacobiCalls.recorded_steps` puts its own there.
+_RECORDING = slice(14, 19)
+
+
 class JacobiCalls:
     """The FMI calls of one Jacobi communication step over several instances, prebuilt.
 
@@ -445,7 +450,7 @@ class JacobiCalls:
         """
         function, arguments = self._loop
         arguments[0].value, arguments[1].value = first, stop - first
-        failed = function(*arguments[:14], *self._recording, *arguments[19:])
+        failed = function(*arguments[:_RECORDING.start], *self._recording, *arguments[_RECORDING.stop:])
         take_rows(self._rows[:self._recorded.value])
         k = first + self._completed.value
         if failed < 0:

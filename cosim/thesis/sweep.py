@@ -17,10 +17,10 @@ FMUs' identity (GUID and SHA-256 of each .fmu the case uses) and the result form
 says (truncated, not the schema, another case's result) is named in a warning and computed again.
 A case that fails (the loop diverges, an FMU refuses its inputs) is recorded with its reason and the
 sweep goes on; a worker that dies is replaced and its case retried on another (Dask's own retry),
-then recorded as failed; ``retry_failed`` runs recorded failures again. A Dask task runs a few cases
-of one design on the native units (:func:`_tasks`: the design is then made once, on one worker);
-a task whose worker died runs again, and then each of its cases alone, so that a case that kills
-its worker is the only one recorded as failed for it.
+then recorded as failed; ``retry_failed`` runs recorded failures again. On the native units a Dask
+task runs the cases of whole designs, up to CASES_PER_TASK (:func:`_tasks`: each design is then made
+once, on one worker); a task whose worker died runs again, and then each of its cases alone, so that
+a case that kills its worker is the only one recorded as failed for it.
 """
 import contextlib
 import csv
